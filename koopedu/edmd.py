@@ -1,0 +1,253 @@
+"""Extended dynamic mode decomposition with control (thesis 2.6.1-2.6.2) and the
+local-linearization baseline of Korda and Mezic (2018).
+
+EDMD fits a linear predictor on the lifted state z = psi(x) (2.7):
+
+    z+ = A z + B u,    x_hat = C z
+
+from snapshots (2.30) by least squares (2.33). With W = [Z; U] (the lifted states and
+inputs stacked, (N + m) x K) and the successors Z+ = psi(Y), the normal equations (2.37)-(2.38)
+
+    G = (1/K) W W^T,    V = (1/K) Z+ W^T,    [A B] G = V
+
+have matrices whose size does not depend on the number of samples K. An optional ridge
+adds ``ridge * I`` to G (Tikhonov regularization), which removes the spurious eigenvalues
+outside the unit circle that unregularized EDMD can produce (REFERENCES.md s.3).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from ._validation import ShapeError, as_array, check_nonnegative, check_positive
+from .data import Snapshots
+from .lifting import IdentityLift, Lift
+
+__all__ = ["SpectralWarning", "KoopmanPredictor", "edmd", "local_linearization"]
+
+
+class SpectralWarning(UserWarning):
+    """The fitted A has eigenvalues well outside the unit circle."""
+
+
+@dataclass
+class KoopmanPredictor:
+    """A linear predictor on a lifted state (2.7): z+ = A z + B u, x = C z, z0 = psi(x0).
+
+    Attributes
+    ----------
+    A : array, shape (N, N)
+    B : array, shape (N, m)
+    C : array, shape (n, N)
+    lift : Lift
+        psi, mapping x (n,) to z (N,).
+    dt : float or None
+        Sampling time, s.
+    info : dict
+        Fit diagnostics (ridge, residual, condition number of G).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    lift: Lift
+    dt: float | None = None
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.A = as_array(self.A, "A", ndim=2)
+        self.B = as_array(self.B, "B", ndim=2)
+        self.C = as_array(self.C, "C", ndim=2)
+        N = self.A.shape[0]
+        if self.A.shape != (N, N):
+            raise ShapeError(f"`A` must be square, found {self.A.shape}")
+        if self.B.shape[0] != N:
+            raise ShapeError(f"`B` must have shape ({N}, m), found {self.B.shape}")
+        if self.C.shape[1] != N:
+            raise ShapeError(f"`C` must have shape (n, {N}), found {self.C.shape}")
+
+    @property
+    def n_lift(self) -> int:
+        """N, the lifted dimension."""
+        return self.A.shape[0]
+
+    @property
+    def n_inputs(self) -> int:
+        return self.B.shape[1]
+
+    @property
+    def n_states(self) -> int:
+        return self.C.shape[0]
+
+    @property
+    def eigvals(self) -> np.ndarray:
+        """Eigenvalues of A (approximate Koopman eigenvalues), sorted by decreasing modulus."""
+        ev = np.linalg.eigvals(self.A)
+        return ev[np.argsort(-np.abs(ev))]
+
+    @property
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.A))))
+
+    def simulate(self, x0, U) -> np.ndarray:
+        """Free run of the predictor: lift once, z0 = psi(x0), then z+ = A z + B u, x = C z.
+
+        Parameters
+        ----------
+        x0 : array, shape (n,) or (n, K)
+        U : array, shape (m, T) or (m, K, T)
+
+        Returns
+        -------
+        X_hat : array, shape (n, T+1) or (n, K, T+1)
+        """
+        x0 = as_array(x0, "x0", ndim=(1, 2))
+        U = as_array(U, "U", ndim=(1, 2, 3))
+        if U.ndim == 1 and self.n_inputs == 1:
+            U = U[None, :] if x0.ndim == 1 else U[None, None, :]
+        if x0.shape[0] != self.n_states:
+            raise ShapeError(f"`x0` must have {self.n_states} rows, found {x0.shape}")
+        if U.ndim != x0.ndim + 1 or U.shape[0] != self.n_inputs or (
+                x0.ndim == 2 and U.shape[1] != x0.shape[1]):
+            shape = "(m, T)" if x0.ndim == 1 else "(m, K, T)"
+            raise ShapeError(f"`U` must have shape {shape} with m = {self.n_inputs} for `x0` of "
+                             f"shape {x0.shape}, found {U.shape}")
+        z = self.lift(x0)
+        T = U.shape[-1]
+        Z = np.empty(z.shape + (T + 1,))
+        Z[..., 0] = z
+        for k in range(T):
+            z = self.A @ z + self.B @ U[..., k]
+            Z[..., k + 1] = z
+        return np.tensordot(self.C, Z, axes=(1, 0))
+
+    def to_statespace(self):
+        """The lifted predictor as a discrete-time ``control.StateSpace`` (A, B, C, 0, dt)."""
+        import control
+
+        D = np.zeros((self.n_states, self.n_inputs))
+        return control.ss(self.A, self.B, self.C, D, self.dt if self.dt is not None else True)
+
+    def __repr__(self):
+        return (f"KoopmanPredictor(N={self.n_lift}, n={self.n_states}, m={self.n_inputs}, "
+                f"spectral_radius={self.spectral_radius:.4g})")
+
+
+def _check_spectrum(A: np.ndarray, ridge: float, tol: float) -> None:
+    rho = float(np.max(np.abs(np.linalg.eigvals(A))))
+    if rho > 1.0 + tol:
+        warnings.warn(
+            f"the fitted A has spectral radius {rho:.3g} (eigenvalues outside the unit circle, "
+            f"ridge = {ridge:g}); free runs and the MPC prediction matrices may blow up. "
+            "A small ridge (e.g. ridge=1e-8) usually removes these spurious eigenvalues.",
+            SpectralWarning, stacklevel=3)
+
+
+def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float = 0.05
+         ) -> KoopmanPredictor:
+    """Fit a Koopman predictor by EDMD with control, via the normal equations (2.37)-(2.38).
+
+    Parameters
+    ----------
+    data : Snapshots
+        X, Y of shape (n, K) and U of shape (m, K).
+    lift : Lift
+        The dictionary psi, mapping n states to N lifted states.
+    ridge : float
+        Tikhonov term added to the normalized Gram matrix G = W W^T / K (>= 0).
+    spectral_tol : float
+        Warn (:class:`SpectralWarning`) if the spectral radius of A exceeds 1 + spectral_tol.
+
+    Returns
+    -------
+    KoopmanPredictor
+        With C = [I 0] if the lift includes the state (Remark 2.1), otherwise C from the
+        least-squares problem (2.36), C = X Z^+.
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.normal(size=(2, 50)); U = rng.normal(size=(1, 50))
+    >>> A = np.array([[0.9, 0.1], [0.0, 0.8]]); B = np.array([[0.0], [1.0]])
+    >>> data = ke.Snapshots(X, A @ X + B @ U, U)
+    >>> model = ke.edmd(data, ke.IdentityLift(2))
+    >>> bool(np.allclose(model.A, A) and np.allclose(model.B, B))
+    True
+    """
+    if not isinstance(data, Snapshots):
+        raise ValueError(f"`data` must be Snapshots (see koopedu.collect), got {type(data).__name__}")
+    if not isinstance(lift, Lift):
+        raise ValueError(f"`lift` must be a koopedu Lift, got {type(lift).__name__}")
+    if lift.n_states != data.n_states:
+        raise ShapeError(f"`lift` acts on {lift.n_states} states but `data` has {data.n_states}")
+    ridge = check_nonnegative(ridge, "ridge")
+    Z = lift(data.X)
+    Zp = lift(data.Y)
+    if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(Zp))):
+        raise ValueError("the lift produced NaN or infinite values on `data`")
+    N, K = Z.shape
+    m = data.n_inputs
+    W = np.vstack([Z, data.U])
+    G = (W @ W.T) / K                     # (2.38), (N+m) x (N+m)
+    V = (Zp @ W.T) / K                    # (2.38), N x (N+m)
+    Greg = G + ridge * np.eye(N + m)
+    try:
+        M = scipy.linalg.solve(Greg, V.T, assume_a="pos").T   # [A B] Greg = V   (2.37)
+    except (np.linalg.LinAlgError, scipy.linalg.LinAlgError, ValueError):
+        M = V @ np.linalg.pinv(Greg)       # rank-deficient G: the minimum-norm solution (2.35)
+    A, B = M[:, :N], M[:, N:]
+    C = lift.state_matrix()
+    if C is None:                          # (2.36): C = argmin ||X - C Z||
+        C = np.linalg.lstsq(Z.T, data.X.T, rcond=None)[0].T
+    residual = float(np.linalg.norm(Zp - M @ W) / max(np.linalg.norm(Zp), 1e-300))
+    info = {"ridge": ridge, "relative_residual": residual, "cond_G": float(np.linalg.cond(Greg)),
+            "n_samples": K}
+    _check_spectrum(A, ridge, spectral_tol)
+    return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)
+
+
+def local_linearization(system, x0, u0, dt: float) -> KoopmanPredictor:
+    """Local linearization of ``system`` at (x0, u0), discretized exactly (zero-order hold).
+
+    The continuous model dx/dt ~ f(x0, u0) + Ac (x - x0) + Bc (u - u0) is affine unless
+    (x0, u0) is an equilibrium. Its exact discretization is written as a linear predictor
+    on the lifted state z = [x; 1] (so it has the same ``simulate`` as EDMD's predictors):
+
+        [x+; 1] = [[Ad, e], [0, 1]] [x; 1] + [[Bd]; [0]] u
+
+    with Ad = expm(Ac dt), Bd = int_0^dt expm(Ac s) ds Bc and e collecting the offsets.
+    This is Korda and Mezic's "local linearization" baseline (their Table 1).
+
+    Parameters
+    ----------
+    system : ControlSystem
+    x0 : array, shape (n,)
+    u0 : array, shape (m,)
+    dt : float
+        Sampling time, s.
+    """
+    dt = check_positive(dt, "dt")
+    x0 = as_array(x0, "x0", ndim=1)
+    u0 = as_array(np.atleast_1d(u0), "u0", ndim=1)
+    Ac, Bc = system.linearize(x0, u0)
+    f0 = system.f(x0, u0)
+    n, m = Bc.shape
+    # Block matrix exponential: d/dt [dx; du; 1] with du and 1 held constant.
+    Mc = np.zeros((n + m + 1, n + m + 1))
+    Mc[:n, :n] = Ac
+    Mc[:n, n:n + m] = Bc
+    Mc[:n, -1] = f0
+    Md = scipy.linalg.expm(Mc * dt)
+    Ad, Bd, cd = Md[:n, :n], Md[:n, n:n + m], Md[:n, -1]
+    # x+ = x0 + Ad (x - x0) + Bd (u - u0) + cd  =  Ad x + Bd u + e
+    e = x0 - Ad @ x0 - Bd @ u0 + cd
+    A = np.block([[Ad, e[:, None]], [np.zeros((1, n)), np.ones((1, 1))]])
+    B = np.vstack([Bd, np.zeros((1, m))])
+    lift = IdentityLift(n, constant=True)
+    info = {"x0": x0, "u0": u0, "Ac": Ac, "Bc": Bc}
+    return KoopmanPredictor(A, B, lift.state_matrix(), lift, dt=dt, info=info)

@@ -1,0 +1,70 @@
+"""Prediction and tracking errors: RMSE (3.1) and relative RMSE in percent (3.2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import ShapeError, as_array
+
+__all__ = ["rmse", "rrmse"]
+
+
+def _pair(pred, true):
+    pred = as_array(pred, "pred", ndim=(1, 2, 3))
+    true = as_array(true, "true", ndim=(1, 2, 3))
+    if pred.shape != true.shape:
+        raise ShapeError(f"`pred` and `true` must have the same shape, found {pred.shape} and {true.shape}")
+    return pred, true
+
+
+def rmse(pred, true, *, per_state: bool = False):
+    """Root mean square error (3.1): sqrt( sum_k ||x_pred(k) - x_true(k)||^2 / N ).
+
+    Parameters
+    ----------
+    pred, true : array, shape (n, T) (states in rows, time in columns), or (T,), or (n, K, T)
+        N is the number of time samples (all columns, over all trajectories).
+    per_state : bool
+        If True, return one RMSE per state (row), shape (n,).
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> float(ke.rmse(np.array([[1.0, 1.0]]), np.zeros((1, 2))))
+    1.0
+    """
+    pred, true = _pair(pred, true)
+    err2 = (pred - true) ** 2
+    if pred.ndim == 1:
+        return float(np.sqrt(np.mean(err2)))
+    n_samples = int(np.prod(pred.shape[1:]))
+    per = err2.reshape(pred.shape[0], -1).sum(axis=1) / n_samples
+    return np.sqrt(per) if per_state else float(np.sqrt(per.sum()))
+
+
+def rrmse(pred, true, *, per_state: bool = False):
+    """Relative RMSE in percent (3.2): 100 sqrt(sum ||x_pred - x_true||^2) / sqrt(sum ||x_true||^2).
+
+    Parameters
+    ----------
+    pred, true : array, shape (n, T), (T,) or (n, K, T)
+    per_state : bool
+        If True, return one value per state (row), shape (n,).
+
+    Raises
+    ------
+    ValueError
+        If ``true`` is identically zero (the relative error is undefined).
+    """
+    pred, true = _pair(pred, true)
+    if pred.ndim == 1:
+        pred, true = pred[None], true[None]
+    num = ((pred - true) ** 2).reshape(pred.shape[0], -1).sum(axis=1)
+    den = (true**2).reshape(true.shape[0], -1).sum(axis=1)
+    if per_state:
+        if np.any(den == 0):
+            raise ValueError("`true` has a row that is identically zero; its rRMSE is undefined")
+        return 100.0 * np.sqrt(num / den)
+    if den.sum() == 0:
+        raise ValueError("`true` is identically zero; the rRMSE is undefined")
+    return float(100.0 * np.sqrt(num.sum() / den.sum()))

@@ -1,0 +1,10 @@
+"""Models: any user system via `ControlSystem`, and the course's named models."""
+
+from . import ops
+from .base import ControlSystem, rk4_step
+from .cartpendulum import CartPendulum, PendulumParams
+from .slowmanifold import SlowManifold
+from .vanderpol import VanDerPol
+
+__all__ = ["ops", "ControlSystem", "rk4_step", "CartPendulum", "PendulumParams",
+           "SlowManifold", "VanDerPol"]

@@ -1,0 +1,144 @@
+"""The inverted pendulum on a cart (thesis 2.8), with the physical parameters and the
+corrected equations of motion (REFERENCES.md s.1).
+
+State x = [x, x_dot, theta, theta_dot] (2.53): cart position (m), cart velocity (m/s),
+pendulum angle (rad, 0 upright, pi hanging), angular velocity (rad/s). Input u: motor
+voltage (V), scaled to a force by the tension-force gain G (N/V).
+
+With F = G u - mu x_dot and D = M + m sin^2(theta), solving the force balances (2.47)
+and (2.49) for the accelerations gives
+
+    x_ddot     = ( F + m l theta_dot^2 sin(theta) - m g sin(theta) cos(theta) ) / D
+    theta_ddot = ( (M + m) g sin(theta) - F cos(theta)
+                   - m l theta_dot^2 sin(theta) cos(theta) ) / (l D)
+
+The thesis's printed (2.50) has the opposite sign on m l theta_dot^2 sin(theta), and its
+printed (2.51) drops the G u cos(theta) term; :meth:`CartPendulum.thesis_printed` builds
+that variant (and, optionally, the shuffled Table 3.1 labels) for the errata discussion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import as_array, check_choice, check_nonnegative, check_positive
+from . import ops
+from .base import ControlSystem
+
+__all__ = ["PendulumParams", "CartPendulum"]
+
+
+@dataclass(frozen=True)
+class PendulumParams:
+    """Physical parameters of the cart-pendulum (REFERENCES.md s.1, SI units).
+
+    Attributes
+    ----------
+    M : float
+        Cart mass, kg.
+    m : float
+        Pendulum (bob) mass, kg.
+    l : float
+        Pendulum length, m.
+    G : float
+        Tension-force gain, N/V.
+    mu : float
+        Cart friction coefficient, kg/s.
+    g : float
+        Gravity, m/s^2.
+    """
+
+    M: float = 1.12
+    m: float = 0.0905
+    l: float = 0.365
+    G: float = 7.5
+    mu: float = 6.65
+    g: float = 9.81
+
+    def __post_init__(self):
+        for name in ("M", "m", "l", "g"):
+            check_positive(getattr(self, name), name)
+        check_nonnegative(self.G, "G")
+        check_nonnegative(self.mu, "mu")
+
+    @classmethod
+    def thesis_table(cls) -> PendulumParams:
+        """Table 3.1 exactly as printed (labels shuffled): m = 1.12, M = 0.0905, G = 0.365,
+        l = 6.65, mu = 7.5. With these the cart's terminal speed is G/mu = 0.05 m/s."""
+        return cls(M=0.0905, m=1.12, l=6.65, G=0.365, mu=7.5)
+
+
+class CartPendulum(ControlSystem):
+    """Inverted pendulum on a cart, theta = 0 upright (thesis 2.45-2.58, corrected).
+
+    Parameters
+    ----------
+    params : PendulumParams, optional
+        Defaults to the physical values of REFERENCES.md s.1.
+    equations : {"corrected", "thesis"}
+        ``"corrected"`` solves (2.47) and (2.49) exactly; ``"thesis"`` uses (2.50)-(2.51)
+        as printed, with their two errors. Use :meth:`thesis_printed`.
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> pend = ke.CartPendulum()
+    >>> pend.f(np.array([0.0, 0.0, np.pi, 0.0]), np.array([1.0])).round(3)   # hanging, pushed
+    array([0.   , 6.696, 0.   , 0.   ])
+    """
+
+    EQUATIONS = ("corrected", "thesis")
+
+    def __init__(self, params: PendulumParams | None = None, *, equations: str = "corrected"):
+        self.params = params if params is not None else PendulumParams()
+        if not isinstance(self.params, PendulumParams):
+            raise ValueError(f"`params` must be a PendulumParams, got {type(params).__name__}")
+        self.equations = check_choice(equations, "equations", self.EQUATIONS)
+        rhs = self._rhs_corrected if equations == "corrected" else self._rhs_thesis
+        super().__init__(rhs, n_states=4, n_inputs=1,
+                         state_names=("x [m]", "x_dot [m/s]", "theta [rad]", "theta_dot [rad/s]"),
+                         input_names=("u [V]",), name="CartPendulum")
+
+    @classmethod
+    def thesis_printed(cls, *, printed_parameters: bool = False) -> CartPendulum:
+        """The model exactly as the thesis prints it: equations (2.50)-(2.51), and with
+        ``printed_parameters=True`` also Table 3.1's shuffled labels."""
+        p = PendulumParams.thesis_table() if printed_parameters else PendulumParams()
+        return cls(p, equations="thesis")
+
+    def _rhs_corrected(self, x, u):
+        p = self.params
+        s, c = ops.sin(x[2]), ops.cos(x[2])
+        F = p.G * u[0] - p.mu * x[1]
+        D = p.M + p.m * s * s
+        xdd = (F + p.m * p.l * x[3] * x[3] * s - p.m * p.g * s * c) / D
+        thdd = ((p.M + p.m) * p.g * s - F * c - p.m * p.l * x[3] * x[3] * s * c) / (p.l * D)
+        return ops.vstack([x[1], xdd, x[3], thdd])
+
+    def _rhs_thesis(self, x, u):
+        p = self.params
+        s, c = ops.sin(x[2]), ops.cos(x[2])
+        D = p.M + p.m * s * s
+        xdd = (p.G * u[0] - p.mu * x[1] - p.m * p.l * x[3] * x[3] * s - p.m * p.g * c * s) / D
+        thdd = ((p.M + p.m) * p.g * s + p.mu * c * x[1] - p.m * p.l * x[3] * x[3] * s * c) / (p.l * D)
+        return ops.vstack([x[1], xdd, x[3], thdd])
+
+    def energy(self, x) -> np.ndarray:
+        """Mechanical energy (J), conserved when mu = 0 and u = 0:
+
+        E = 1/2 (M+m) x_dot^2 + m l cos(theta) x_dot theta_dot + 1/2 m l^2 theta_dot^2
+            + m g l cos(theta)
+
+        Parameters
+        ----------
+        x : array, shape (4,) or (4, T)
+        """
+        x = as_array(x, "x", ndim=(1, 2))
+        if x.shape[0] != 4:
+            raise ValueError(f"`x` must have 4 rows, found shape {x.shape}")
+        p = self.params
+        xd, th, thd = x[1], x[2], x[3]
+        return (0.5 * (p.M + p.m) * xd**2 + p.m * p.l * np.cos(th) * xd * thd
+                + 0.5 * p.m * p.l**2 * thd**2 + p.m * p.g * p.l * np.cos(th))
