@@ -27,5 +27,6 @@ from .systems import CartPendulum, ControlSystem, PendulumParams, SlowManifold, 
 # --- landing (systems/lander.py, landing/) ---
 
 # --- course (checks/, plotting.py) ---
+from . import checks
 
 __version__ = "0.1.0"
