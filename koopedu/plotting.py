@@ -8,7 +8,6 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__: list[str] = []
 
 # --- units 00-02: the operator, linear predictors ---
 
