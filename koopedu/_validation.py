@@ -73,7 +73,7 @@ def check_finite(arr: np.ndarray, name: str) -> None:
 
 def check_shape(arr: np.ndarray, name: str, shape: Sequence[int | None]) -> None:
     """Raise a :class:`ShapeError` unless ``arr.shape`` matches ``shape`` (None = any)."""
-    ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape))
+    ok = arr.ndim == len(shape) and all(s is None or s == a for s, a in zip(shape, arr.shape, strict=True))
     if not ok:
         raise ShapeError(f"`{name}` must have shape {_fmt(shape)}, found {arr.shape}")
 

@@ -48,7 +48,7 @@ class KoopmanPredictor:
     dt : float or None
         Sampling time, s.
     info : dict
-        Fit diagnostics (ridge, residual, condition number of G).
+        Fit diagnostics (ridge, condition number of the regularized G, number of samples).
     """
 
     A: np.ndarray
@@ -204,9 +204,7 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     C = lift.state_matrix()
     if C is None:                          # (2.36): C = argmin ||X - C Z||
         C = np.linalg.lstsq(Z.T, data.X.T, rcond=None)[0].T
-    residual = float(np.linalg.norm(Zp - M @ W) / max(np.linalg.norm(Zp), 1e-300))
-    info = {"ridge": ridge, "relative_residual": residual, "cond_G": float(np.linalg.cond(Greg)),
-            "n_samples": K}
+    info = {"ridge": ridge, "cond_G": float(np.linalg.cond(Greg)), "n_samples": K}
     _check_spectrum(A, ridge, spectral_tol)
     return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)
 

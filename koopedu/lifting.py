@@ -31,9 +31,10 @@ __all__ = ["RBFKind", "RBF_TABLE", "rbf", "select_centers", "Lift", "RBFLift", "
 # --------------------------------------------------------------------------- Table 2.1
 def _xlogx_half(r2: np.ndarray, power: float) -> np.ndarray:
     """r_s^(power/2) * log(sqrt(r_s)), with its limit 0 at r_s = 0 (power > 0)."""
-    out = np.zeros_like(r2)
     pos = r2 > 0
-    out[pos] = r2[pos] ** (power / 2.0) * 0.5 * np.log(r2[pos])
+    out = np.log(r2, out=np.zeros_like(r2), where=pos)   # log r_s, and 0 where r_s = 0
+    out *= 0.5
+    out *= r2 if power == 2.0 else np.power(r2, power / 2.0)
     return out
 
 

@@ -76,7 +76,8 @@ def sinusoids(n_traj: int, n_steps: int, dt: float, *, amplitude=(0.1, 1.0),
 
 def square_wave(n_steps: int, dt: float, *, period: float, amplitude: float = 1.0,
                 offset: float = 0.0, phase: float = 0.0) -> np.ndarray:
-    """A square wave ``offset + amplitude * sign(sin(2 pi (t / period) + phase))``.
+    """A square wave: ``offset + amplitude`` for the first half of each period, then
+    ``offset - amplitude`` (the sign of ``sin(2 pi t / period + phase)``).
 
     Korda and Mezic's test forcing for Van der Pol is ``period=0.3`` s with amplitude 1;
     the thesis's Table 3.2 forcing is a square wave too.
@@ -87,8 +88,10 @@ def square_wave(n_steps: int, dt: float, *, period: float, amplitude: float = 1.
     """
     period = check_positive(period, "period")
     t = time_grid(n_steps, dt)
-    s = np.sin(2 * np.pi * t / period + phase)
-    return (offset + amplitude * np.where(s >= 0, 1.0, -1.0))[None, :]
+    # fraction of the period, rounded so that samples on a switching instant fall on the
+    # new half-period whatever the floating-point error of k * dt / period
+    frac = np.mod(np.round(t / period + phase / (2 * np.pi), 9), 1.0)
+    return (offset + amplitude * np.where(frac < 0.5, 1.0, -1.0))[None, :]
 
 
 def random_uniform(n_traj: int, n_steps: int, *, low=-1.0, high=1.0, n_inputs: int = 1,

@@ -201,7 +201,19 @@ class ControlSystem:
                     "(ops.sin, ops.cos, ops.vstack, ...) instead of numpy functions.") from exc
             if dx.shape != (self.n_states, 1):
                 raise ShapeError(f"f(x, u) on symbols must give {self.n_states} rows, found {dx.shape}")
-            self._casadi_cache["f"] = ca.Function("f", [x, u], [dx], ["x", "u"], ["dxdt"])
+            fc = ca.Function("f", [x, u], [dx], ["x", "u"], ["dxdt"])
+            # The symbolic trace must agree with the numpy f: numpy functions fed CasADi
+            # symbols can silently give NaN (e.g. np.asarray(x, dtype=float)).
+            xt = 0.3 + 0.1 * np.arange(self.n_states)
+            ut = 0.2 + 0.1 * np.arange(self.n_inputs)
+            num = np.asarray(self._rhs(xt, ut), dtype=float).ravel()
+            sym = np.array(fc(xt, ut), dtype=float).ravel()
+            if not np.allclose(sym, num, rtol=1e-9, atol=1e-12, equal_nan=False):
+                raise TypeError(
+                    f"{self.name}: f(x, u) evaluated on CasADi symbols disagrees with the numpy "
+                    f"f ({sym} vs {num}). Write f with koopedu.systems.ops (ops.sin, ops.cos, "
+                    "ops.vstack, ...) instead of numpy functions.")
+            self._casadi_cache["f"] = fc
         return self._casadi_cache["f"]
 
     def casadi_step(self, dt: float):

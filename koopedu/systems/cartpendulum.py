@@ -86,7 +86,7 @@ class CartPendulum(ControlSystem):
     >>> import numpy as np, koopedu as ke
     >>> pend = ke.CartPendulum()
     >>> pend.f(np.array([0.0, 0.0, np.pi, 0.0]), np.array([1.0])).round(3)   # hanging, pushed
-    array([0.   , 6.696, 0.   , 0.   ])
+    array([ 0.   ,  6.696,  0.   , 18.346])
     """
 
     EQUATIONS = ("corrected", "thesis")

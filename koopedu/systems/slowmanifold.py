@@ -73,6 +73,17 @@ class SlowManifold(ControlSystem):
         x = as_array(x, "x", ndim=(1, 2))
         return self._map(x)
 
+    def casadi_step(self, dt: float = 1.0):
+        """The map x+ = F(x) as a CasADi Function (discrete form), else the RK4 step."""
+        if self.continuous:
+            return super().casadi_step(dt)
+        import casadi as ca
+
+        x = ca.SX.sym("x", 2)
+        u = ca.SX.sym("u", 0)
+        xn = ca.vertcat(self.lam * x[0], self.mu * x[1] + (self.lam**2 - self.mu) * x[0] ** 2)
+        return ca.Function("F", [x, u], [xn], ["x", "u"], ["x_next"])
+
     def simulate(self, x0, U, dt: float = 1.0) -> np.ndarray:
         if self.continuous:
             return super().simulate(x0, U, dt)

@@ -21,7 +21,7 @@ class VanDerPol(ControlSystem):
     --------
     >>> import numpy as np, koopedu as ke
     >>> ke.VanDerPol().f(np.array([1.0, 0.5]), np.array([0.2]))
-    array([ 1. , -4.8])
+    array([ 1., -5.])
     """
 
     def __init__(self):

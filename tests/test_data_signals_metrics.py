@@ -1,0 +1,92 @@
+"""Tests of signals, snapshot collection and the error metrics (3.1)-(3.2)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import koopedu as ke
+
+
+def test_sinusoids_follow_3_3():
+    Us = ke.signals.sinusoids(50, 400, 0.01, seed=1)
+    assert Us.shape == (1, 50, 400)
+    amp = np.max(np.abs(Us), axis=2)
+    assert np.all(amp <= 1.0) and np.all(amp > 0.09)
+    np.testing.assert_array_equal(Us, ke.signals.sinusoids(50, 400, 0.01, seed=1))
+    assert not np.array_equal(Us, ke.signals.sinusoids(50, 400, 0.01, seed=2))
+    # each trajectory is one sinusoid: its dominant frequency lies in (pi, 3 pi) rad/s
+    spec = np.abs(np.fft.rfft(Us[0], n=8192, axis=1))
+    w = 2 * np.pi * np.fft.rfftfreq(8192, 0.01)[np.argmax(spec, axis=1)]
+    assert np.all((w > np.pi - 0.1) & (w < 3 * np.pi + 0.1))
+
+
+def test_square_wave_step_sine_prbs_random():
+    sq = ke.signals.square_wave(60, 0.01, period=0.3)
+    assert sq.shape == (1, 60) and set(np.unique(sq)) == {-1.0, 1.0}
+    assert np.all(sq[0, :15] == 1) and np.all(sq[0, 15:30] == -1)
+    st_ = ke.signals.step_reference(1000, 0.01)
+    assert st_[0, 249] == -0.3 and st_[0, 250] == 0.3
+    sn = ke.signals.sine_reference(500, 0.01, amplitude=0.2, period=5.0)
+    assert np.max(np.abs(sn)) <= 0.2 and sn.shape == (1, 500)
+    p = ke.signals.prbs(3, 95, hold=10, seed=0)
+    assert p.shape == (1, 3, 95) and np.all(p[:, :, :10] == p[:, :, :1])
+    r = ke.signals.random_uniform(4, 7, low=-2, high=2, n_inputs=2, seed=0)
+    assert r.shape == (2, 4, 7) and np.all(np.abs(r) <= 2)
+
+
+def test_collect_arranges_trajectories_as_2_30():
+    pend = ke.CartPendulum()
+    Us = ke.signals.sinusoids(3, 50, 0.01, seed=0)
+    x0 = np.array([0.0, 0.0, np.pi, 0.0])
+    data = ke.collect(pend, x0, Us, 0.01)
+    assert (data.X.shape, data.Y.shape, data.U.shape) == ((4, 150), (4, 150), (1, 150))
+    X1 = pend.simulate(x0, Us[:, 1], 0.01)
+    np.testing.assert_allclose(data.X[:, 50:100], X1[:, :-1], atol=1e-14)
+    np.testing.assert_allclose(data.Y[:, 50:100], X1[:, 1:], atol=1e-14)
+    np.testing.assert_allclose(data.trajectories()[:, 1], X1, atol=1e-14)
+    np.testing.assert_allclose(pend.step(data.X, data.U, 0.01), data.Y, atol=1e-13)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda p: ke.collect(p, np.zeros((4, 2)), np.zeros((1, 3, 5)), 0.01), "x0s"),
+    (lambda p: ke.collect(p, np.zeros(4), np.zeros((2, 3, 5)), 0.01), "Us"),
+    (lambda p: ke.collect(p, np.zeros(4), np.zeros((1, 5)), 0.01), "Us"),
+    (lambda p: ke.collect(p, np.zeros(4), np.zeros((1, 3, 5)), 0.0), "dt"),
+    (lambda p: ke.signals.sinusoids(0, 10, 0.01), "n_traj"),
+    (lambda p: ke.signals.sinusoids(2, 10, 0.01, amplitude=(1, 0.1)), "amplitude"),
+    (lambda p: ke.signals.square_wave(10, 0.01, period=0), "period"),
+])
+def test_bad_inputs_raise_value_error(call, match):
+    with pytest.raises(ValueError, match=match):
+        call(ke.CartPendulum())
+
+
+def test_rmse_and_rrmse_by_definition():
+    true = np.array([[1.0, 2.0, 3.0], [0.0, 1.0, 0.0]])
+    pred = true + np.array([[0.1, -0.1, 0.0], [0.2, 0.0, 0.0]])
+    assert ke.rmse(pred, true) == pytest.approx(np.sqrt((0.01 + 0.01 + 0.04) / 3))
+    np.testing.assert_allclose(ke.rmse(pred, true, per_state=True),
+                               [np.sqrt(0.02 / 3), np.sqrt(0.04 / 3)])
+    assert ke.rrmse(pred, true) == pytest.approx(100 * np.sqrt(0.06 / 15))
+    np.testing.assert_allclose(ke.rrmse(pred, true, per_state=True),
+                               [100 * np.sqrt(0.02 / 14), 100 * np.sqrt(0.04 / 1)])
+
+
+@settings(max_examples=40, deadline=None)
+@given(arrays(float, (2, 10), elements=st.floats(-10, 10)),
+       arrays(float, (2, 10), elements=st.floats(-10, 10)))
+def test_metric_properties(a, b):
+    assert ke.rmse(a, a) == 0.0
+    assert ke.rmse(a, b) == pytest.approx(ke.rmse(b, a))
+    assert ke.rmse(a, b) >= 0
+    if np.any(b != 0):
+        assert ke.rrmse(2 * b, b) == pytest.approx(100.0)
+
+
+def test_metric_errors():
+    with pytest.raises(ValueError, match="same shape"):
+        ke.rmse(np.zeros(3), np.zeros(4))
+    with pytest.raises(ValueError, match="zero"):
+        ke.rrmse(np.ones(3), np.zeros(3))

@@ -1,0 +1,188 @@
+"""Tests of EDMD against exact theory: linear systems are recovered, a finite
+Koopman-invariant subspace is lifted exactly, normal equations equal the pseudoinverse,
+and Korda and Mezic's Van der Pol result is reproduced."""
+
+import warnings
+
+import control
+import numpy as np
+import pytest
+import scipy.linalg
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import koopedu as ke
+
+
+def random_stable_system(rng, n, m):
+    A = rng.normal(size=(n, n))
+    A *= 0.95 / max(abs(np.linalg.eigvals(A)))
+    return A, rng.normal(size=(n, m))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000), st.integers(1, 6), st.integers(1, 3))
+def test_edmd_recovers_random_stable_linear_system(seed, n, m):
+    rng = np.random.default_rng(seed)
+    A, B = random_stable_system(rng, n, m)
+    X = rng.normal(size=(n, 200))
+    U = rng.normal(size=(m, 200))
+    model = ke.edmd(ke.Snapshots(X, A @ X + B @ U, U), ke.IdentityLift(n))
+    assert np.max(np.abs(model.A - A)) < 1e-8
+    assert np.max(np.abs(model.B - B)) < 1e-8
+    np.testing.assert_array_equal(model.C, np.eye(n))
+
+
+def test_edmd_on_sampled_continuous_linear_system_recovers_expm():
+    """A linear plant simulated by RK4 is recovered as RK4's own transition matrix, which
+    agrees with expm(Ac dt) to RK4's local error O(dt^5)."""
+    Ac = np.array([[0.0, 1.0], [-2.0, -0.3]])
+    Bc = np.array([[0.0], [1.0]])
+    sys = ke.ControlSystem(lambda x, u: ke.ops.vstack([x[1], -2.0 * x[0] - 0.3 * x[1] + u[0]]), 2, 1)
+    rng = np.random.default_rng(0)
+    data = ke.collect(sys, rng.normal(size=(2, 10)), rng.normal(size=(1, 10, 30)), 0.01)
+    model = ke.edmd(data, ke.IdentityLift(2))
+    Md = scipy.linalg.expm(np.block([[Ac, Bc], [np.zeros((1, 3))]]) * 0.01)
+    assert np.max(np.abs(model.A - Md[:2, :2])) < 1e-9
+    assert np.max(np.abs(model.B - Md[:2, 2:])) < 1e-9
+
+
+class SlowManifoldLift(ke.Lift):
+    """psi(x) = [x1, x2, x1^2]."""
+
+    n_states = 2
+    include_state = True
+
+    def features(self, X):
+        return X[:1] ** 2
+
+
+def test_slow_manifold_lift_is_exact_over_100_steps():
+    sm = ke.SlowManifold(lam=0.95, mu=0.6)
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(2, 50))
+    data = ke.Snapshots(X, sm.step(X, None), np.zeros((0, 50)))
+    model = ke.edmd(data, SlowManifoldLift())
+    np.testing.assert_allclose(model.A, sm.koopman_matrix(), atol=1e-12)
+    x0 = np.array([0.8, -0.4])
+    Xtrue = sm.simulate(x0, np.zeros((0, 100)))
+    Xhat = model.simulate(x0, np.zeros((0, 100)))
+    assert np.max(np.abs(Xhat - Xtrue)) < 1e-8
+    # the plain state is not invariant: DMD on [x1, x2] cannot do this
+    dmd = ke.edmd(data, ke.IdentityLift(2))
+    assert np.max(np.abs(dmd.simulate(x0, np.zeros((0, 100))) - Xtrue)) > 1e-3
+
+
+def test_normal_equations_equal_pseudoinverse():
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, size=(2, 300))
+    U = rng.uniform(-1, 1, size=(1, 300))
+    Y = np.vstack([np.sin(X[0]) + 0.1 * U[0], X[0] * X[1]])
+    lift = ke.RBFLift(ke.select_centers(X, 8, seed=0), "inverse_quadratic")
+    model = ke.edmd(ke.Snapshots(X, Y, U), lift)
+    Z, Zp = lift(X), lift(Y)
+    AB = Zp @ np.linalg.pinv(np.vstack([Z, U]))          # (2.35)
+    np.testing.assert_allclose(np.hstack([model.A, model.B]), AB, atol=1e-7)
+
+
+def test_c_by_least_squares_when_state_not_in_lift():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(2, 100))
+    lift = ke.PolynomialLift(2, degree=2, include_state=False)   # contains x1, x2 as monomials
+    data = ke.Snapshots(X, 0.9 * X, np.zeros((1, 100)))
+    model = ke.edmd(data, lift)
+    np.testing.assert_allclose(model.C @ lift(X), X, atol=1e-10)
+
+
+def test_ridge_shrinks_and_is_validated():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(3, 100))
+    data = ke.Snapshots(X, 0.5 * X, rng.normal(size=(1, 100)))
+    small = ke.edmd(data, ke.IdentityLift(3), ridge=0.0)
+    big = ke.edmd(data, ke.IdentityLift(3), ridge=10.0)
+    assert np.linalg.norm(big.A) < np.linalg.norm(small.A)
+    with pytest.raises(ValueError, match="ridge"):
+        ke.edmd(data, ke.IdentityLift(3), ridge=-1e-3)
+
+
+def test_spectral_warning_names_the_ridge():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(2, 100))
+    data = ke.Snapshots(X, 1.5 * X, np.zeros((1, 100)))
+    with pytest.warns(ke.SpectralWarning, match="ridge"):
+        ke.edmd(data, ke.IdentityLift(2))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ke.edmd(ke.Snapshots(X, 0.5 * X, np.zeros((1, 100))), ke.IdentityLift(2))
+
+
+def test_predictor_simulate_batch_eigvals_and_statespace():
+    rng = np.random.default_rng(2)
+    A, B = random_stable_system(rng, 3, 1)
+    X = rng.normal(size=(3, 100))
+    U = rng.normal(size=(1, 100))
+    model = ke.edmd(ke.Snapshots(X, A @ X + B @ U, U, dt=0.1), ke.IdentityLift(3))
+    x0s = rng.normal(size=(3, 4))
+    Us = rng.normal(size=(1, 4, 20))
+    Xb = model.simulate(x0s, Us)
+    assert Xb.shape == (3, 4, 21)
+    np.testing.assert_allclose(Xb[:, 2], model.simulate(x0s[:, 2], Us[:, 2]), atol=1e-12)
+    np.testing.assert_allclose(np.sort(np.abs(model.eigvals)), np.sort(np.abs(np.linalg.eigvals(A))),
+                               atol=1e-8)
+    ss = model.to_statespace()
+    assert isinstance(ss, control.StateSpace) and ss.dt == 0.1
+    resp = control.forced_response(ss, U=Us[:, 2], X0=x0s[:, 2])
+    np.testing.assert_allclose(resp.outputs, Xb[:, 2, :-1], atol=1e-10)
+
+
+def test_local_linearization_is_exact_on_a_linear_system():
+    sys = ke.ControlSystem(lambda x, u: ke.ops.vstack([x[1], -x[0] - 0.2 * x[1] + u[0]]), 2, 1)
+    lin = ke.local_linearization(sys, np.array([0.3, -0.1]), np.array([0.5]), 0.01)
+    x0 = np.array([1.0, 0.0])
+    U = np.sin(np.arange(200) * 0.05)[None, :]
+    X = sys.simulate(x0, U, 0.01)
+    assert np.max(np.abs(lin.simulate(x0, U) - X)) < 1e-8   # RK4 vs exact ZOH
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda d, l: ke.edmd(np.zeros((2, 3)), l), "data"),
+    (lambda d, l: ke.edmd(d, "rbf"), "lift"),
+    (lambda d, l: ke.edmd(d, ke.IdentityLift(3)), "lift"),
+    (lambda d, l: ke.Snapshots(np.zeros((2, 5)), np.zeros((2, 4)), np.zeros((1, 5))), "Y"),
+    (lambda d, l: ke.Snapshots(np.zeros((2, 5)), np.zeros((2, 5)), np.zeros((1, 4))), "U"),
+    (lambda d, l: ke.Snapshots(np.full((2, 5), np.inf), np.zeros((2, 5)), np.zeros((1, 5))), "X"),
+    (lambda d, l: ke.edmd(d, l).simulate(np.zeros(3), np.zeros((1, 4))), "x0"),
+    (lambda d, l: ke.edmd(d, l).simulate(np.zeros(2), np.zeros((2, 4))), "U"),
+])
+def test_bad_inputs_raise_value_error(call, match):
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(2, 20))
+    data = ke.Snapshots(X, 0.5 * X, rng.normal(size=(1, 20)))
+    with pytest.raises(ValueError, match=match):
+        call(data, ke.IdentityLift(2))
+
+
+def korda_mezic_vdp(n_centers=100, n_test=100, seed=0):
+    """REFERENCES.md s.2: 1000 x 200 samples, thin plate RBFs uniform on [-1,1]^2, square
+    wave test of 3 s. Returns mean rRMSE (%) of Koopman and of local linearization at 0."""
+    rng = np.random.default_rng(seed)
+    vdp, dt = ke.VanDerPol(), 0.01
+    data = ke.collect(vdp, rng.uniform(-1, 1, size=(2, 1000)),
+                      ke.signals.random_uniform(1000, 200, seed=rng), dt)
+    centers = ke.select_centers(data.X, n_centers, method="uniform",
+                                bounds=[[-1, 1], [-1, 1]], seed=rng)
+    model = ke.edmd(data, ke.RBFLift(centers, "thin_plate"))
+    x0s = rng.uniform(-1, 1, size=(2, n_test))
+    U = np.repeat(ke.signals.square_wave(300, dt, period=0.3)[:, None, :], n_test, axis=1)
+    X = vdp.simulate(x0s, U, dt)
+    lin = ke.local_linearization(vdp, np.zeros(2), np.zeros(1), dt)
+    err = lambda Xh: np.mean([ke.rrmse(Xh[:, k], X[:, k]) for k in range(n_test)])  # noqa: E731
+    return err(model.simulate(x0s, U)), err(lin.simulate(x0s, U))
+
+
+def test_korda_mezic_van_der_pol_table_1():
+    koop, lin0 = korda_mezic_vdp()
+    print(f"\nVan der Pol 3 s free run, mean rRMSE: Koopman {koop:.1f} % (Korda-Mezic 24.4 %), "
+          f"local linearization at 0 {lin0:.1f} % (912.5 %)")
+    assert 15.0 <= koop <= 30.0
+    assert lin0 >= 10 * koop

@@ -1,0 +1,135 @@
+"""Tests of the dictionaries: Table 2.1 formulas, finiteness at r = 0, centre selection,
+stacking, standardization and argument checks."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import koopedu as ke
+
+r2s = arrays(float, 20, elements=st.floats(1e-6, 1e3, allow_nan=False))
+
+
+def table_formula(name, r2, eps, k):
+    """Table 2.1 written independently, in terms of r = sqrt(r_s)."""
+    r = np.sqrt(r2)
+    return {
+        "thin_plate": r**2 * np.log(r),
+        "gauss": np.exp(-((eps * r) ** 2)),
+        "inverse_quadratic": 1 / (1 + (eps * r) ** 2),
+        "inverse_multiquadric": 1 / np.sqrt(1 + (eps * r) ** 2),
+        "polyharmonic": r**k * np.log(r),
+    }[name]
+
+
+def test_table_has_the_five_kinds():
+    assert list(ke.RBF_TABLE) == ["thin_plate", "gauss", "inverse_quadratic",
+                                  "inverse_multiquadric", "polyharmonic"]
+    for kind in ke.RBF_TABLE.values():
+        assert kind.formula and kind.label
+
+
+@settings(max_examples=30, deadline=None)
+@given(r2s, st.floats(0.1, 5.0), st.floats(1.0, 5.0))
+def test_every_kind_matches_its_table_formula(r2, eps, k):
+    for name, kind in ke.RBF_TABLE.items():
+        np.testing.assert_allclose(kind(r2, eps, k), table_formula(name, r2, eps, k),
+                                   rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(ke.RBF_TABLE))
+def test_finite_at_the_centre(name):
+    v = ke.RBF_TABLE[name](np.array([0.0]), 1.0, 3.0)
+    assert np.all(np.isfinite(v))
+    if name in ("thin_plate", "polyharmonic"):
+        assert v[0] == 0.0          # the limit r^k log r -> 0
+    else:
+        assert v[0] == 1.0
+
+
+def test_rbf_lift_matches_direct_evaluation():
+    rng = np.random.default_rng(0)
+    C = rng.normal(size=(3, 7))
+    X = rng.normal(size=(3, 11))
+    lift = ke.RBFLift(C, "inverse_multiquadric", eps=0.7)
+    Z = lift(X)
+    assert Z.shape == (3 + 7, 11) and lift.n_lift == 10
+    np.testing.assert_array_equal(Z[:3], X)
+    r2 = ((X[:, None, :] - C[:, :, None]) ** 2).sum(axis=0)
+    np.testing.assert_allclose(Z[3:], 1 / np.sqrt(1 + 0.49 * r2), rtol=1e-10)
+    np.testing.assert_allclose(lift(X[:, 4]), Z[:, 4])
+
+
+def test_lift_at_a_centre_is_finite_for_thin_plate():
+    C = np.array([[0.5, -1.0], [2.0, 0.0]])
+    Z = ke.RBFLift(C, "thin_plate")(C)
+    assert np.all(np.isfinite(Z))
+    assert abs(Z[2, 0]) < 1e-12 and abs(Z[3, 1]) < 1e-12
+
+
+def test_standardization_uses_scaled_distances():
+    C = np.array([[0.0], [0.0]])
+    plain = ke.RBFLift(C, "gauss", eps=1.0)
+    scaled = ke.RBFLift(C, "gauss", eps=1.0, scale=[10.0, 1.0])
+    x = np.array([10.0, 0.0])
+    assert plain(x)[2] == pytest.approx(np.exp(-100.0))
+    assert scaled(x)[2] == pytest.approx(np.exp(-1.0))
+
+
+def test_from_data_standardize():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(2, 500)) * np.array([[100.0], [0.01]])
+    lift = ke.RBFLift.from_data(X, 10, "gauss", standardize=True, seed=1)
+    np.testing.assert_allclose(lift.scale, X.std(axis=1))
+    assert lift.centers.shape == (2, 10)
+
+
+@pytest.mark.parametrize("method", ["random", "uniform", "kmeans"])
+def test_center_selection(method):
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(2, 400))
+    C = ke.select_centers(X, 15, method=method, seed=3)
+    assert C.shape == (2, 15)
+    assert np.all(C >= X.min(axis=1)[:, None] - 1e-12) and np.all(C <= X.max(axis=1)[:, None] + 1e-12)
+    if method == "random":   # centres are distinct data points
+        cols = {tuple(c) for c in X.T}
+        assert all(tuple(c) in cols for c in C.T) and len({tuple(c) for c in C.T}) == 15
+    np.testing.assert_array_equal(C, ke.select_centers(X, 15, method=method, seed=3))
+
+
+def test_uniform_centers_in_given_box():
+    C = ke.select_centers(np.zeros((2, 5)), 50, method="uniform", bounds=[[-1, 1], [-2, 2]], seed=0)
+    assert np.all(np.abs(C[0]) <= 1) and np.all(np.abs(C[1]) <= 2) and np.ptp(C[1]) > 2
+
+
+def test_trig_and_polynomial_and_stacking():
+    x = np.array([1.0, 2.0, 0.5])
+    trig = ke.TrigLift(3, angles=[2])
+    np.testing.assert_allclose(trig(x), [1, 2, 0.5, np.sin(0.5), np.cos(0.5)])
+    poly = ke.PolynomialLift(2, degree=2)
+    np.testing.assert_allclose(poly(np.array([2.0, 3.0])), [2, 3, 4, 6, 9])
+    stack = ke.RBFLift(np.zeros((3, 2)), "gauss") + trig
+    z = stack(x)
+    assert z.shape == (3 + 2 + 2,)
+    np.testing.assert_array_equal(z[:3], x)
+    np.testing.assert_allclose(z[-2:], [np.sin(0.5), np.cos(0.5)])
+    C = stack.state_matrix()
+    np.testing.assert_array_equal(C @ z, x)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: ke.RBFLift(np.zeros((2, 3)), "gaussian"), "kind"),
+    (lambda: ke.RBFLift(np.zeros((2, 3)), "gauss", eps=-1.0), "eps"),
+    (lambda: ke.RBFLift(np.zeros(3), "gauss"), "centers"),
+    (lambda: ke.RBFLift(np.full((2, 3), np.nan), "gauss"), "centers"),
+    (lambda: ke.RBFLift(np.zeros((2, 3)), "gauss")(np.zeros(3)), "X"),
+    (lambda: ke.select_centers(np.zeros((2, 5)), 10), "n_centers"),
+    (lambda: ke.select_centers(np.zeros((2, 5)), 2, method="grid"), "method"),
+    (lambda: ke.TrigLift(2, angles=[2]), "angles"),
+    (lambda: ke.RBFLift(np.zeros((2, 3)), "gauss") + ke.TrigLift(3, [0]), "same state"),
+])
+def test_bad_inputs_raise_value_error(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
