@@ -23,10 +23,17 @@ from .metrics import rmse, rrmse
 from .systems import CartPendulum, ControlSystem, PendulumParams, SlowManifold, VanDerPol, ops
 
 # --- control (mpc/, loop.py) ---
+from . import mpc
+from .loop import Run, closed_loop
+from .mpc import KoopmanMPC, MPCFailure, MPCSolution, NonlinearMPC, SparseMPC
 
 # --- landing (systems/lander.py, landing/) ---
+from . import landing
+from .systems.lander import LanderParams, PlanarLander, VerticalLander
 
 # --- course (checks/, plotting.py) ---
 from . import checks
+from . import plotting  # the notebooks' figures: ke.plotting.<name>
+from . import experiments  # unit 03's pendulum experiment, reused by units 04-06
 
 __version__ = "0.1.0"

@@ -3,6 +3,7 @@
 from . import ops
 from .base import ControlSystem, rk4_step
 from .cartpendulum import CartPendulum, PendulumParams
+from .lander import LanderParams, LandingRun, PlanarLander, VerticalLander  # noqa: F401
 from .slowmanifold import SlowManifold
 from .vanderpol import VanDerPol
 

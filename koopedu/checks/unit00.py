@@ -1,0 +1,113 @@
+"""Checks for unit 00 (welcome): the RK4 step and the cart-pendulum energy.
+
+Each check compares the learner's function with koopedu's reference on seeded random
+inputs and says which tolerance it used. See :mod:`koopedu.checks._core`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..systems import CartPendulum, PendulumParams, VanDerPol
+from ..systems import rk4_step as _rk4_reference
+from ._core import CheckReport, run_check
+
+__all__ = ["rk4_step", "pendulum_energy"]
+
+
+def _linear_rhs(A, B):
+    return lambda x, u: A @ x + B @ u
+
+
+def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(f, x, u, dt) -> x_next``, one classical Runge-Kutta step (zero-order hold).
+
+    Properties: the output has the shape of ``x``; it matches
+    :func:`koopedu.systems.rk4_step` on a random linear system and on Van der Pol (to
+    1e-12, relative); the global error on dx/dt = -x over 1 s shrinks like dt^4
+    (observed order between 3.7 and 4.3), which Euler (order 1) or a wrong last stage
+    (order 2, the bug in Korda and Mezic's code) cannot reach.
+    """
+    rng = np.random.default_rng(seed)
+
+    def body(case):
+        n, m = 3, 1
+        A = rng.normal(size=(n, n))
+        B = rng.normal(size=(n, m))
+        f = _linear_rhs(A, B)
+        x = rng.normal(size=n)
+        u = rng.normal(size=m)
+        dt = 0.1
+        out = np.asarray(fn(f, x, u, dt), dtype=float)
+        case("shape", out.shape == x.shape, f"returned shape {out.shape}, expected {x.shape}",
+             "return an array shaped like x: x + dt/6 (k1 + 2 k2 + 2 k3 + k4)", stop=True)
+        ref = _rk4_reference(f, x, u, dt)
+        err = float(np.max(np.abs(out - ref)) / max(1.0, np.max(np.abs(ref))))
+        case("linear system, one step", err <= 1e-12, f"max relative error {err:.2e} <= 1e-12",
+             "k2 and k3 are taken at half steps (x + dt/2 k), k4 at the full step x + dt k3")
+        vdp = VanDerPol()
+        X = rng.uniform(-1, 1, size=(2, 5))
+        U = rng.uniform(-1, 1, size=(1, 5))
+        out = np.asarray(fn(vdp._rhs, X, U, 0.05), dtype=float)
+        ref = _rk4_reference(vdp._rhs, X, U, 0.05)
+        err = float(np.max(np.abs(out - ref))) if out.shape == ref.shape else np.inf
+        case("Van der Pol, 5 states as columns", err <= 1e-12,
+             f"max error {err:.2e} <= 1e-12 (x of shape (2, 5), u of shape (1, 5))",
+             "use only f, x, u and dt with array arithmetic, so columns work too")
+        decay = lambda x, u: -x  # noqa: E731 - exact solution exp(-t)
+        dts = np.array([0.2, 0.1, 0.05])
+        errors = []
+        for h in dts:
+            xk = np.array([1.0])
+            for _ in range(int(round(1.0 / h))):
+                xk = np.asarray(fn(decay, xk, np.zeros(1), h), dtype=float)
+            errors.append(abs(xk[0] - np.exp(-1.0)))
+        errors = np.array(errors)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            orders = np.log2(errors[:-1] / errors[1:])
+        order = float(np.mean(orders)) if np.all(np.isfinite(orders)) else float("nan")
+        case("fourth-order convergence", 3.7 <= order <= 4.3,
+             f"observed order {order:.2f} on dx/dt = -x over 1 s (expected 4, accepted 3.7-4.3)",
+             "an order near 1 is Euler; near 2 or 3 means one stage is wrong")
+
+    return run_check("rk4_step", body, verbose=verbose)
+
+
+def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(x, M, m, l, g) -> E``, the cart-pendulum's mechanical energy (J).
+
+    E = 1/2 (M+m) x_dot^2 + m l cos(theta) x_dot theta_dot + 1/2 m l^2 theta_dot^2
+    + m g l cos(theta) (REFERENCES.md s.1), for x of shape (4,) or (4, T).
+    Compared with :meth:`koopedu.CartPendulum.energy` on random states and parameters
+    (relative tolerance 1e-10), and checked to be conserved along a
+    frictionless, unforced simulation (relative drift <= 1e-4; RK4 alone gives ~1e-6).
+    """
+    rng = np.random.default_rng(seed)
+
+    def body(case):
+        p = PendulumParams(M=rng.uniform(0.5, 2.0), m=rng.uniform(0.05, 0.5),
+                           l=rng.uniform(0.2, 1.0), g=9.81, mu=0.0)
+        pend = CartPendulum(p)
+        x = np.array([0.1, 0.3, 2.5, -1.2])
+        e = np.asarray(fn(x, p.M, p.m, p.l, p.g), dtype=float)
+        case("one state gives a number", e.size == 1, f"returned shape {e.shape}",
+             "for x of shape (4,) return a scalar", stop=True)
+        X = rng.uniform([-1, -2, -np.pi, -5], [1, 2, np.pi, 5], size=(6, 4)).T
+        E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
+        ref = pend.energy(X)
+        ok_shape = E.shape == ref.shape
+        case("states as columns", ok_shape, f"x of shape (4, 6) gave {E.shape}, expected (6,)",
+             "index the rows: x_dot = x[1], theta = x[2], theta_dot = x[3]", stop=True)
+        err = float(np.max(np.abs(E - ref)) / np.max(np.abs(ref)))
+        case("matches CartPendulum.energy", err <= 1e-10,
+             f"max relative error {err:.2e} <= 1e-10 on 6 random states",
+             "differentiate x_G = x + l sin(theta), y_G = l cos(theta); T = 1/2 M x_dot^2 + "
+             "1/2 m (x_G_dot^2 + y_G_dot^2), V = m g y_G; expand and check every sign")
+        X = pend.simulate(np.array([0.0, 0.0, 0.5, 0.0]), np.zeros((1, 200)), 0.01)
+        E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
+        drift = float(np.ptp(E) / np.max(np.abs(E)))
+        case("conserved without friction and input", drift <= 1e-4,
+             f"relative drift {drift:.1e} <= 1e-4 over 2 s from theta = 0.5 rad (RK4, dt = 0.01 s)",
+             "an energy that changes along the motion has a wrong term")
+
+    return run_check("pendulum_energy", body, verbose=verbose)

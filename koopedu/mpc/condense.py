@@ -1,0 +1,274 @@
+"""Condensing: from the sparse MPC problem (2.39) to the dense QP (2.42)-(2.44).
+
+The predictor z_{i+1} = A z_i + B u_i, z_0 = psi(x_k), gives every predicted lifted
+state as a linear function of z_0 and the stacked inputs U = [u_0; ...; u_{Np-1}]:
+
+    Z = Abar z_0 + Bbar U,        Z = [z_0; z_1; ...; z_Np]          (2.44)
+
+Substituting Z into the tracking cost (3.5) and the box constraints eliminates the z_i
+and leaves a QP in U alone, whose size m Np does not depend on the lift dimension N
+(thesis 2.7.3):
+
+    minimize    U^T H U + (h + G^T z_0)^T U                          (2.42)
+    subject to  L U + M z_0 <= c
+
+Everything here is built once, offline, with plain loops that follow the equations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import ShapeError, as_array, check_int
+
+__all__ = [
+    "prediction_matrices",
+    "output_prediction_matrices",
+    "stack_weights",
+    "condensed_cost",
+    "constraint_matrices",
+    "stack_reference",
+]
+
+
+def _ridge_hint(what: str) -> ValueError:
+    return ValueError(
+        f"the prediction matrices {what} contain NaN or infinite entries: powers A^i of the "
+        "predictor's A overflow, so A has eigenvalues well outside the unit circle. Refit the "
+        "model with a small ridge, e.g. koopedu.edmd(data, lift, ridge=1e-8) (REFERENCES.md s.3), "
+        "or shorten the horizon.")
+
+
+def prediction_matrices(A, B, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked prediction matrices Abar and Bbar of (2.44), with Z = Abar z_0 + Bbar U.
+
+    Parameters
+    ----------
+    A : array, shape (N, N)
+        Lifted state matrix of the predictor z+ = A z + B u.
+    B : array, shape (N, m)
+        Lifted input matrix.
+    horizon : int
+        Prediction horizon Np >= 1.
+
+    Returns
+    -------
+    Abar : array, shape ((Np+1) N, N)
+        [I; A; A^2; ...; A^Np].
+    Bbar : array, shape ((Np+1) N, Np m)
+        Block lower-triangular: block row i (i = 0..Np), block column j (j = 0..Np-1)
+        is A^(i-1-j) B if j < i, else 0. Block row 0 is zero (z_0 does not depend on U).
+
+    Raises
+    ------
+    ValueError
+        If a shape is wrong, horizon < 1, or the matrices overflow (A unstable: the
+        message names the ridge that fixes it).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Abar, Bbar = prediction_matrices(np.array([[1.0]]), np.array([[0.5]]), 2)
+    >>> Abar.ravel().tolist(), Bbar.tolist()
+    ([1.0, 1.0, 1.0], [[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]])
+    """
+    A = as_array(A, "A", ndim=2)
+    B = as_array(B, "B", ndim=2)
+    N = A.shape[0]
+    if A.shape != (N, N):
+        raise ShapeError(f"`A` must be square (N, N), found {A.shape}")
+    if B.shape[0] != N:
+        raise ShapeError(f"`B` must have shape ({N}, m), found {B.shape}")
+    Np = check_int(horizon, "horizon", minimum=1)
+    m = B.shape[1]
+
+    # Powers A^0 ... A^Np, one matrix product each.
+    powers = [np.eye(N)]
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(Np):
+            powers.append(A @ powers[-1])
+
+    Abar = np.zeros(((Np + 1) * N, N))
+    Bbar = np.zeros(((Np + 1) * N, Np * m))
+    with np.errstate(over="ignore", invalid="ignore"):
+        for i in range(Np + 1):                      # block row: predicted z_i
+            Abar[i * N:(i + 1) * N, :] = powers[i]
+            for j in range(i):                       # block column: input u_j, j < i
+                Bbar[i * N:(i + 1) * N, j * m:(j + 1) * m] = powers[i - 1 - j] @ B
+    if not np.all(np.isfinite(Abar)):
+        raise _ridge_hint("Abar")
+    if not np.all(np.isfinite(Bbar)):
+        raise _ridge_hint("Bbar")
+    return Abar, Bbar
+
+
+def output_prediction_matrices(Abar, Bbar, Cy, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked output predictions Y = Cbar Abar z_0 + Cbar Bbar U, Cbar = I_{Np+1} (x) Cy.
+
+    Parameters
+    ----------
+    Abar, Bbar : arrays from :func:`prediction_matrices`
+    Cy : array, shape (p, N)
+        Output rows (y = Cy z), e.g. ``model.C[output]``.
+    horizon : int
+        Np.
+
+    Returns
+    -------
+    Ay : array, shape ((Np+1) p, N)
+    By : array, shape ((Np+1) p, Np m)
+        With Y = [y_0; ...; y_Np] = Ay z_0 + By U.
+    """
+    Cy = as_array(Cy, "Cy", ndim=2)
+    Np = check_int(horizon, "horizon", minimum=1)
+    N = Abar.shape[1]
+    if Cy.shape[1] != N:
+        raise ShapeError(f"`Cy` must have shape (p, {N}), found {Cy.shape}")
+    Cbar = np.kron(np.eye(Np + 1), Cy)
+    return Cbar @ Abar, Cbar @ Bbar
+
+
+def stack_weights(Q, R, QN, horizon: int) -> tuple[np.ndarray, np.ndarray]:
+    """Block-diagonal weights of (2.44): Qbar = blkdiag(Q, ..., Q, QN), Rbar = I_Np (x) R.
+
+    Parameters
+    ----------
+    Q : array, shape (p, p)
+        Stage weight on the output error y_i - r_i, i = 0..Np-1.
+    R : array, shape (m, m)
+        Stage weight on u_i.
+    QN : array, shape (p, p)
+        Terminal weight on y_Np - r_Np.
+    horizon : int
+        Np.
+
+    Returns
+    -------
+    Qbar : array, shape ((Np+1) p, (Np+1) p)
+    Rbar : array, shape (Np m, Np m)
+    """
+    Np = check_int(horizon, "horizon", minimum=1)
+    p, m = Q.shape[0], R.shape[0]
+    Qbar = np.zeros(((Np + 1) * p, (Np + 1) * p))
+    for i in range(Np):
+        Qbar[i * p:(i + 1) * p, i * p:(i + 1) * p] = Q
+    Qbar[Np * p:, Np * p:] = QN
+    Rbar = np.zeros((Np * m, Np * m))
+    for i in range(Np):
+        Rbar[i * m:(i + 1) * m, i * m:(i + 1) * m] = R
+    return Qbar, Rbar
+
+
+def condensed_cost(Abar, Bbar, Cy, Q, R, QN, horizon: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The dense cost (2.42)-(2.43) of the tracking objective (3.5).
+
+    With Y = Ay z_0 + By U (:func:`output_prediction_matrices`) and the stacked reference
+    r = [r_0; ...; r_Np] ((Np+1) p), the cost (3.5)
+
+        J = (Y - r)^T Qbar (Y - r) + U^T Rbar U
+
+    equals U^T H U + (G^T z_0 + D r)^T U + (terms without U), where
+
+        H = Rbar + By^T Qbar By                 (2.43, H = R + B^T Q B)
+        G = 2 Ay^T Qbar By                      (2.43, G = 2 A^T Q B; shape (N, m Np))
+        D = -2 By^T Qbar                        (so h = D r, 2.43 h = B^T q with q = -2 Qbar r)
+
+    The lifted weight of (2.44) is Cbar^T Qbar Cbar: the cost only sees the outputs.
+
+    Parameters
+    ----------
+    Abar, Bbar : arrays from :func:`prediction_matrices`
+    Cy : array, shape (p, N)
+    Q, QN : arrays, shape (p, p)
+    R : array, shape (m, m)
+    horizon : int
+
+    Returns
+    -------
+    H : array, shape (m Np, m Np), symmetric positive semidefinite
+    G : array, shape (N, m Np)
+    D : array, shape (m Np, (Np+1) p)
+        The online linear term is q = G^T z_0 + D r (two matrix-vector products).
+    """
+    Ay, By = output_prediction_matrices(Abar, Bbar, Cy, horizon)
+    Qbar, Rbar = stack_weights(Q, R, QN, horizon)
+    H = Rbar + By.T @ Qbar @ By
+    H = 0.5 * (H + H.T)                 # exactly symmetric for the solvers
+    G = 2.0 * Ay.T @ Qbar @ By
+    D = -2.0 * By.T @ Qbar
+    return H, G, D
+
+
+def constraint_matrices(Abar, Bbar, Cy, horizon: int, *, u_min=None, u_max=None,
+                        y_min=None, y_max=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Box constraints in the dense form L U + M z_0 <= c of (2.42)-(2.43).
+
+    Rows, in order: u_i <= u_max, -u_i <= -u_min (i = 0..Np-1), then
+    y_i <= y_max, -y_i <= -y_min (i = 1..Np), with y_i = Cy z_i. This is (2.44) with
+    E = [Cy; -Cy; 0], F = [0; I; -I], b = [y_max; -y_min; u_max; -u_min], L = F + E Bbar,
+    M = E Abar, c = [b; ...; b], except that the output rows of i = 0 are left out: they
+    constrain psi(x_k) alone, which no input can change, so they could only make the
+    problem infeasible. Rows of an unbounded side (None) are omitted.
+
+    Parameters
+    ----------
+    Abar, Bbar : arrays from :func:`prediction_matrices`
+    Cy : array, shape (p, N)
+        Rows of C whose outputs are bounded.
+    horizon : int
+    u_min, u_max : array (m,) or None
+    y_min, y_max : array (p,) or None
+
+    Returns
+    -------
+    L : array, shape (n_c, m Np)
+    M : array, shape (n_c, N)
+    c : array, shape (n_c,)
+    """
+    Np = check_int(horizon, "horizon", minimum=1)
+    N = Abar.shape[1]
+    m = Bbar.shape[1] // Np
+    Cy = as_array(Cy, "Cy", ndim=2)
+    p = Cy.shape[0]
+    Ay, By = output_prediction_matrices(Abar, Bbar, Cy, Np)
+    Ay, By = Ay[p:], By[p:]             # drop y_0 (fixed by the measurement)
+    I = np.eye(Np * m)
+    blocks = []
+    for bound, sign, size in [(u_max, 1.0, m), (u_min, -1.0, m)]:
+        if bound is not None:
+            bound = np.broadcast_to(np.asarray(bound, float), (size,))
+            blocks.append((sign * I, np.zeros((Np * m, N)), sign * np.tile(bound, Np)))
+    for bound, sign in [(y_max, 1.0), (y_min, -1.0)]:
+        if bound is not None:
+            bound = np.broadcast_to(np.asarray(bound, float), (p,))
+            blocks.append((sign * By, sign * Ay, sign * np.tile(bound, Np)))
+    if not blocks:
+        return np.zeros((0, Np * m)), np.zeros((0, N)), np.zeros(0)
+    L = np.vstack([b[0] for b in blocks])
+    M = np.vstack([b[1] for b in blocks])
+    c = np.concatenate([b[2] for b in blocks])
+    return L, M, c
+
+
+def stack_reference(y_ref, p: int, horizon: int) -> np.ndarray:
+    """The reference as the (Np+1) p vector r = [r_0; ...; r_Np] of (3.5).
+
+    Parameters
+    ----------
+    y_ref : array, shape (p,), (p, 1) or (p, Np+1)
+        A constant reference, or one column per prediction step i = 0..Np.
+        For p = 1 a 1-D array of length Np+1 (or a scalar) is also accepted.
+    p : int
+        Number of tracked outputs.
+    horizon : int
+        Np.
+
+    Returns
+    -------
+    r : array, shape ((Np+1) p,), time-major (r_0 first), matching Qbar of
+        :func:`stack_weights`.
+    """
+    from ._common import reference_matrix
+
+    return reference_matrix(y_ref, p, check_int(horizon, "horizon", minimum=1)).T.reshape(-1)

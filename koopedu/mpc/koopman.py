@@ -1,0 +1,519 @@
+"""Koopman MPC in the dense (condensed) form of thesis 2.7.3, (2.42)-(2.44).
+
+The lifted linear predictor z+ = A z + B u, y = C[output] z (2.7) turns the nonlinear MPC
+problem (2.41) into the convex QP (2.39); eliminating the predicted states z_1 ... z_Np
+with Z = Abar z_0 + Bbar U (2.44) gives a QP in the inputs U alone (2.42):
+
+    minimize over U (m Np)   U^T H U + (G^T z_0 + D r)^T U  [+ slack penalty]
+    subject to               u_min <= u_i <= u_max,                      i = 0..Np-1
+                             y_min <= Cc (A^i z_0 + ...) <= y_max         i = 1..Np
+    parameters               z_0 = psi(x_k), r = [r_0; ...; r_Np]
+
+H, G, D and the constraint maps are built once, offline (:mod:`koopedu.mpc.condense`), so
+online a step is: lift, two matrix-vector products for the linear term, the bound
+vectors, and one warm-started QP solve whose size does not depend on the lift dimension N.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from .._validation import ShapeError, as_array, check_choice, check_int, check_positive
+from ._common import (
+    MPCFailure,
+    MPCSolution,
+    bound_vector,
+    check_lower_upper,
+    check_on_failure,
+    fallback_sequence,
+    reference_matrix,
+    row_indices,
+    tracking_cost,
+    weight_matrix,
+)
+from .condense import (
+    condensed_cost,
+    constraint_matrices,
+    output_prediction_matrices,
+    prediction_matrices,
+)
+
+__all__ = ["KoopmanMPC"]
+
+DIRECT_SOLVERS = ("daqp", "osqp")
+PATHS = ("direct", "cvxpy")
+_INF = 1e30            # what OSQP and DAQP treat as infinity
+
+# Tight tolerances so OSQP agrees with the exact active-set solution to ~1e-6. Polishing
+# is off: osqp 1.x prints "Polishing not needed" to stdout even with verbose=False.
+OSQP_DEFAULTS = dict(eps_abs=1e-8, eps_rel=1e-8, polishing=False, max_iter=50000,
+                     verbose=False, warm_starting=True)
+CVXPY_OSQP_DEFAULTS = dict(eps_abs=1e-8, eps_rel=1e-8, polishing=False, max_iter=50000)
+
+
+def _model_parts(model):
+    """(A, B, C, lift) of a KoopmanPredictor-like object, validated."""
+    for attr in ("A", "B", "C", "lift"):
+        if not hasattr(model, attr):
+            raise ValueError(f"`model` must be a KoopmanPredictor (with A, B, C and lift), "
+                             f"got {type(model).__name__} without `{attr}`")
+    A = as_array(model.A, "model.A", ndim=2)
+    B = as_array(model.B, "model.B", ndim=2)
+    C = as_array(model.C, "model.C", ndim=2)
+    N = A.shape[0]
+    if A.shape != (N, N) or B.shape[0] != N or C.shape[1] != N:
+        raise ShapeError(f"`model` has inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}")
+    if not callable(model.lift):
+        raise ValueError("`model.lift` must be callable x (n,) -> z (N,)")
+    return A, B, C, model.lift
+
+
+class _LinearMPC:
+    """Arguments, checks and the controller interface shared by the dense and sparse
+    Koopman MPCs (see :class:`KoopmanMPC` for the parameters)."""
+
+    def __init__(self, model, horizon: int, *, Q, R, QN=None, u_min=None, u_max=None,
+                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
+                 soft_weight: float = 1e5, soft_linear: float = 1e4, on_failure: str = "raise"):
+        A, B, C, lift = _model_parts(model)
+        self.model = model
+        self.A, self.B, self.C, self.lift = A, B, C, lift
+        self.N, self.m = B.shape
+        self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
+        self.output = row_indices(output, C.shape[0], "output")
+        self.p = len(self.output)
+        self.Cy = C[self.output]
+        self.Q = weight_matrix(Q, self.p, "Q")
+        self.R = weight_matrix(R, self.m, "R")
+        self.QN = self.Q.copy() if QN is None else weight_matrix(QN, self.p, "QN")
+        self.u_min = bound_vector(u_min, self.m, "u_min", -np.inf)
+        self.u_max = bound_vector(u_max, self.m, "u_max", np.inf)
+        check_lower_upper(self.u_min, self.u_max, "u_min", "u_max")
+        self.has_output_bounds = y_min is not None or y_max is not None
+        if self.has_output_bounds:
+            self.constrained = row_indices(self.output if constrained is None else constrained,
+                                           C.shape[0], "constrained")
+        else:
+            if constrained is not None:
+                raise ValueError("`constrained` given without `y_min` or `y_max`")
+            self.constrained = []
+        self.n_con = len(self.constrained)
+        self.Cc = C[self.constrained] if self.constrained else np.zeros((0, self.N))
+        self.y_min = bound_vector(y_min, self.n_con, "y_min", -np.inf)
+        self.y_max = bound_vector(y_max, self.n_con, "y_max", np.inf)
+        check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
+        self.soft = bool(soft)
+        self.soft_weight = check_positive(soft_weight, "soft_weight")
+        self.soft_linear = float(soft_linear)
+        if self.soft_linear < 0:
+            raise ValueError(f"`soft_linear` must be >= 0, got {soft_linear!r}")
+        self.n_slack = self.n_con if (self.soft and self.has_output_bounds) else 0
+        self.on_failure = check_on_failure(on_failure)
+        self.last: MPCSolution | None = None
+        self._previous_u: np.ndarray | None = None
+
+    # ------------------------------------------------------------ controller interface
+    @property
+    def n_outputs(self) -> int:
+        """p, the number of tracked outputs (rows of the reference)."""
+        return self.p
+
+    def initial_state(self, x) -> np.ndarray:
+        """z_0 = psi(x): the lifted state of a measured plant state x (n,) (Algorithm 1, line 3)."""
+        x = as_array(x, "x", ndim=1)
+        z = np.asarray(self.lift(x), dtype=float).reshape(-1)
+        if z.shape != (self.N,):
+            raise ShapeError(f"the lift must map `x` to shape ({self.N},), found {z.shape}")
+        return z
+
+    def predict_state(self, z, u) -> np.ndarray:
+        """The predictor's next lifted state A z + B u (used by the open-loop modes, 3.5-3.6)."""
+        return self.A @ z + self.B @ np.atleast_1d(np.asarray(u, float))
+
+    def output_of(self, z) -> np.ndarray:
+        """The tracked outputs y = C[output] z, shape (p,)."""
+        return self.Cy @ z
+
+    def control(self, x, y_ref) -> np.ndarray:
+        """u_0 for the measured state x: lift, solve, return the first input (Algorithm 1).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            Measured plant state.
+        y_ref : array, shape (p, Np+1) or (p,)
+            Reference r_0 ... r_Np for the tracked outputs (a (p,) vector is held constant).
+
+        Returns
+        -------
+        u0 : array, shape (m,)
+            See :attr:`last` for the whole solve record (:class:`MPCSolution`).
+        """
+        return self.control_from(self.initial_state(x), y_ref)
+
+    def control_from(self, z0, y_ref) -> np.ndarray:
+        """u_0 for a given initial lifted state z_0 (N,), e.g. the controller's own prediction.
+
+        Raises :class:`MPCFailure` if the solve fails and ``on_failure="raise"``; with
+        ``on_failure="fallback"`` returns the first input of the shifted previous plan and
+        records the failure in :attr:`last` (``fallback=True``).
+        """
+        t0 = time.perf_counter()
+        z0 = np.asarray(z0, dtype=float).reshape(-1)
+        if z0.shape != (self.N,):
+            raise ShapeError(f"`z0` must have shape ({self.N},), found {z0.shape}")
+        if not np.all(np.isfinite(z0)):
+            raise ValueError("`z0` contains NaN or infinite entries")
+        ref = reference_matrix(y_ref, self.p, self.Np)
+        U, slack, status, ok, iters = self._solve(z0, ref)
+        return self._finish(t0, z0, ref, U, slack, status, ok, iters)
+
+    def reset(self) -> None:
+        """Forget the previous solution (warm start and fallback plan)."""
+        self.last = None
+        self._previous_u = None
+
+    # ------------------------------------------------------------ helpers
+    def _predict_outputs(self, z0, U) -> np.ndarray:
+        """y_0 ... y_Np under U (m, Np), by simulating the predictor, shape (p, Np+1)."""
+        Y = np.empty((self.p, self.Np + 1))
+        z = z0
+        Y[:, 0] = self.Cy @ z
+        for i in range(self.Np):
+            z = self.A @ z + self.B @ U[:, i]
+            Y[:, i + 1] = self.Cy @ z
+        return Y
+
+    def _finish(self, t0, z0, ref, U, slack, status, ok, iters) -> np.ndarray:
+        if ok:
+            # Clip the solver's round-off (<= its tolerance) so u never leaves its bounds.
+            U = np.clip(U.reshape(self.Np, self.m).T, self.u_min[:, None], self.u_max[:, None])
+        elif self.on_failure == "fallback":
+            U = fallback_sequence(self._previous_u, self.m, self.Np, self.u_min, self.u_max)
+        else:                                     # no input at all: never a silent garbage u
+            U = np.full((self.m, self.Np), np.nan)
+        if not ok:
+            slack = np.full(self.n_slack, np.nan)
+        Y = self._predict_outputs(z0, U)
+        sol = MPCSolution(u=U, y_pred=Y, status=status, ok=ok,
+                          solve_time=time.perf_counter() - t0,
+                          cost=tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
+                          slack=np.asarray(slack, float), fallback=not ok, iterations=iters)
+        self.last = sol
+        if not ok and self.on_failure == "raise":
+            sol.fallback = False
+            raise MPCFailure(f"{type(self).__name__}: the solve failed with status {status!r}; "
+                             "pass on_failure='fallback' to apply the shifted previous plan "
+                             "instead", sol)
+        self._previous_u = U
+        return sol.u0
+
+    def _solve(self, z0, ref):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+
+class KoopmanMPC(_LinearMPC):
+    """Dense (condensed) Koopman MPC, thesis (2.42)-(2.44) with the tracking cost (3.5).
+
+    J = sum_{i=0}^{Np-1} [(y_i - r_i)^T Q (y_i - r_i) + u_i^T R u_i] + (y_Np - r_Np)^T QN (y_Np - r_Np),
+    y_i = C[output] z_i, z_{i+1} = A z_i + B u_i, z_0 = psi(x_k).
+
+    Parameters
+    ----------
+    model : KoopmanPredictor
+        A (N, N), B (N, m), C (n, N) and ``lift`` psi: x (n,) -> z (N,).
+    horizon : int
+        Np >= 1 (the thesis: 100 steps = 1 s).
+    Q : float, array (p,) or (p, p)
+        Stage weight on the output error; a scalar means Q I. Must be PSD.
+    R : float, array (m,) or (m, m)
+        Input weight; PSD.
+    QN : float or array, optional
+        Terminal weight on y_Np - r_Np; defaults to Q.
+    u_min, u_max : float or array (m,), optional
+        Input bounds (None = unbounded).
+    y_min, y_max : float or array (n_con,), optional
+        Bounds on the constrained outputs C[constrained] z_i, i = 1..Np (None = unbounded).
+        The thesis bounds the lifted state by +-0.8 (3.4); with a lift that includes the
+        state (C = [I 0]) bounding rows of C bounds the first lifted coordinates.
+    output : int or sequence of int, optional
+        Rows of C that are tracked (y = C[output] z); default all rows.
+    constrained : int or sequence of int, optional
+        Rows of C bounded by y_min/y_max; default ``output``.
+    soft : bool
+        Output bounds are soft (default): one slack s_j >= 0 per constrained output, shared
+        over the horizon (y - s <= y_max, y + s >= y_min), penalized by
+        ``soft_weight * ||s||^2 + soft_linear * sum(s)``, so a disturbed state never makes
+        the QP infeasible. ``soft=False`` makes them hard. Input bounds are always hard.
+    soft_weight, soft_linear : float
+        Quadratic and linear slack penalties (defaults 1e5 and 1e4). The linear term makes
+        the penalty exact: the bound is met exactly whenever it can be and the linear
+        weight exceeds the constraint's multiplier (raise it if a feasible bound is
+        slightly violated with large Q).
+    path : {"direct", "cvxpy"}
+        ``"direct"`` (default) hands the precomputed QP straight to ``solver``;
+        ``"cvxpy"`` solves the same QP as a compiled CVXPY problem with parameters (DPP)
+        z_0 and r, warm-started.
+    solver : str, optional
+        For ``path="direct"``: ``"daqp"`` (default, dual active set, exact) or ``"osqp"``.
+        For ``path="cvxpy"``: any installed CVXPY QP solver name (default ``"OSQP"``).
+    solver_options : dict, optional
+        Passed to the solver (OSQP settings, DAQP settings, or ``problem.solve`` keywords).
+    on_failure : {"raise", "fallback"}
+        What a failed solve does: raise :class:`MPCFailure` (default), or apply the shifted
+        previous plan and record the failure in :attr:`last`.
+
+    Attributes
+    ----------
+    Abar, Bbar : arrays (2.44), shapes ((Np+1) N, N) and ((Np+1) N, m Np)
+    H : array (m Np, m Np); G : array (N, m Np); D : array (m Np, (Np+1) p)
+        The dense cost U^T H U + (G^T z_0 + D r)^T U (2.42)-(2.43).
+    L, M, c : arrays
+        The constraints L U + M z_0 <= c of (2.42)-(2.43) (see
+        :func:`koopedu.mpc.condense.constraint_matrices`).
+    last : MPCSolution
+        The record of the latest solve.
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> A = np.array([[1.0, 0.1], [0.0, 0.9]]); B = np.array([[0.0], [0.1]])
+    >>> model = ke.KoopmanPredictor(A, B, np.eye(2), ke.IdentityLift(2), dt=0.1)
+    >>> mpc = ke.KoopmanMPC(model, horizon=20, Q=10.0, R=0.1, u_min=-1, u_max=1, output=[0])
+    >>> u0 = mpc.control(np.zeros(2), [1.0])
+    >>> u0.shape, mpc.last.status, bool(abs(u0[0] - 1.0) < 1e-9)
+    ((1,), 'solved', True)
+    """
+
+    def __init__(self, model, horizon: int = 100, *, Q, R, QN=None, u_min=None, u_max=None,
+                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
+                 soft_weight: float = 1e5, soft_linear: float = 1e4, path: str = "direct",
+                 solver: str | None = None, solver_options: dict | None = None,
+                 on_failure: str = "raise"):
+        super().__init__(model, horizon, Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max,
+                         y_min=y_min, y_max=y_max, output=output, constrained=constrained,
+                         soft=soft, soft_weight=soft_weight, soft_linear=soft_linear,
+                         on_failure=on_failure)
+        self.path = check_choice(path, "path", PATHS)
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
+        self.solver_options = dict(solver_options or {})
+        if self.path == "direct":
+            self.solver = check_choice("daqp" if solver is None else str(solver).lower(),
+                                       "solver", DIRECT_SOLVERS)
+        else:
+            self.solver = "OSQP" if solver is None else str(solver).upper()
+        self._build_offline()
+        if self.path == "direct":
+            self._setup_direct()
+        else:
+            self._setup_cvxpy()
+
+    # ------------------------------------------------------------ offline (2.43)-(2.44)
+    def _build_offline(self) -> None:
+        Np, N, m, q = self.Np, self.N, self.m, self.n_con
+        self.Abar, self.Bbar = prediction_matrices(self.A, self.B, Np)          # (2.44)
+        self.H, self.G, self.D = condensed_cost(self.Abar, self.Bbar, self.Cy, self.Q, self.R,
+                                                self.QN, Np)                  # (2.43)
+        self.L, self.M, self.c = constraint_matrices(
+            self.Abar, self.Bbar, self.Cc, Np,
+            u_min=None if np.all(np.isinf(self.u_min)) else self.u_min,
+            u_max=None if np.all(np.isinf(self.u_max)) else self.u_max,
+            y_min=None if np.all(np.isinf(self.y_min)) else self.y_min,
+            y_max=None if np.all(np.isinf(self.y_max)) else self.y_max)
+        self._Gt = np.ascontiguousarray(self.G.T)                             # (m Np, N)
+        # Output-constraint maps for i = 1..Np: y_c = Ayc z_0 + Byc U, two-sided bounds.
+        if q:
+            Ayc, Byc = output_prediction_matrices(self.Abar, self.Bbar, self.Cc, Np)
+            self._Ayc, self._Byc = Ayc[q:], Byc[q:]
+        else:
+            self._Ayc, self._Byc = np.zeros((0, N)), np.zeros((0, m * Np))
+        self._ymin_t = np.tile(self.y_min, Np)
+        self._ymax_t = np.tile(self.y_max, Np)
+        self._umin_t = np.tile(self.u_min, Np)
+        self._umax_t = np.tile(self.u_max, Np)
+        self.n_var = m * Np + self.n_slack
+
+    def _qp_data(self):
+        """The QP 0.5 x^T P x + q^T x, l <= [I; Ag] x <= u over x = [U; s] (slacks s last).
+
+        Returns P (dense), the general rows Ag, and a function mapping (z0, r) to (q, lg, ug),
+        the only data that change online.
+        """
+        nU, ns, Np, q = self.m * self.Np, self.n_slack, self.Np, self.n_con
+        P = np.zeros((self.n_var, self.n_var))
+        P[:nU, :nU] = 2.0 * self.H
+        P[nU:, nU:] = 2.0 * self.soft_weight * np.eye(ns)
+        if q == 0:
+            Ag = np.zeros((0, self.n_var))
+        elif ns == 0:                                   # hard: y_min <= y_c <= y_max
+            Ag = self._Byc.copy()
+        else:                                           # soft: y_c - s <= y_max, y_c + s >= y_min
+            S = np.kron(np.ones((Np, 1)), np.eye(q))
+            Ag = np.vstack([np.hstack([self._Byc, -S]), np.hstack([self._Byc, S])])
+        q_slack = np.full(ns, self.soft_linear)
+        big = np.inf
+
+        def online(z0, r):
+            qv = np.concatenate([self._Gt @ z0 + self.D @ r, q_slack]) if ns else (
+                self._Gt @ z0 + self.D @ r)
+            if q == 0:
+                return qv, np.zeros(0), np.zeros(0)
+            free = self._Ayc @ z0
+            lo, hi = self._ymin_t - free, self._ymax_t - free
+            if ns == 0:
+                return qv, lo, hi
+            n_rows = q * Np
+            lg = np.concatenate([np.full(n_rows, -big), lo])
+            ug = np.concatenate([hi, np.full(n_rows, big)])
+            return qv, lg, ug
+
+        lb = np.concatenate([self._umin_t, np.zeros(ns)])
+        ub = np.concatenate([self._umax_t, np.full(ns, big)])
+        return P, Ag, lb, ub, online
+
+    # ------------------------------------------------------------ direct path
+    def _setup_direct(self) -> None:
+        P, Ag, lb, ub, online = self._qp_data()
+        self._online = online
+        z_dummy = np.zeros(self.N)
+        r_dummy = np.zeros((self.Np + 1) * self.p)
+        q0, lg0, ug0 = online(z_dummy, r_dummy)
+        self._lb, self._ub = lb, ub
+        if self.solver == "osqp":
+            import osqp
+
+            opts = dict(OSQP_DEFAULTS)
+            opts.update(self.solver_options)
+            Acon = sp.vstack([sp.identity(self.n_var, format="csc"), sp.csc_matrix(Ag)],
+                             format="csc")
+            self._osqp = osqp.OSQP()
+            self._osqp.setup(sp.triu(sp.csc_matrix(P), format="csc"), q0, Acon,
+                             np.clip(np.concatenate([lb, lg0]), -_INF, _INF),
+                             np.clip(np.concatenate([ub, ug0]), -_INF, _INF), **opts)
+        else:
+            import daqp
+
+            self._daqp = daqp.Model()
+            self._daqp_lb = np.clip(lb, -_INF, _INF)
+            self._daqp_ub = np.clip(ub, -_INF, _INF)
+            # Rows of Ag that are identically zero (outputs no input can move yet, e.g.
+            # y_1 of a double integrator) are checked by hand: daqp 0.11 drops zero rows
+            # at setup and then ignores bound updates of the rows after them.
+            self._daqp_keep = np.any(Ag != 0, axis=1)
+            Ag = Ag[self._daqp_keep]
+            # Set up with the output rows unbounded: the real bounds depend on z_0 and
+            # arrive with each update (a placeholder z_0 could look infeasible).
+            n_g = Ag.shape[0]
+            flag = self._daqp.setup(np.ascontiguousarray(P), q0, np.ascontiguousarray(Ag),
+                                    np.concatenate([self._daqp_ub, np.full(n_g, _INF)]),
+                                    np.concatenate([self._daqp_lb, np.full(n_g, -_INF)]),
+                                    np.zeros(self.n_var + Ag.shape[0], dtype=np.int32))
+            flag = flag[0] if isinstance(flag, tuple) else flag
+            if flag < 0:
+                raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H "
+                                 "positive definite? Try R > 0 or solver='osqp'.")
+            if self.solver_options:
+                self._daqp.settings = {**self._daqp.settings, **self.solver_options}
+
+    _DAQP_STATUS = {1: "solved", 2: "solved (soft)", -1: "infeasible", -2: "cycling",
+                    -3: "unbounded", -4: "iteration limit", -5: "nonconvex",
+                    -6: "initial active set overdetermined"}
+
+    def _solve(self, z0, ref):
+        r = ref.T.reshape(-1)
+        if self.path == "cvxpy":
+            return self._solve_cvxpy(z0, r)
+        qv, lg, ug = self._online(z0, r)
+        nU = self.m * self.Np
+        if self.solver == "osqp":
+            self._osqp.update(q=qv, l=np.clip(np.concatenate([self._lb, lg]), -_INF, _INF),
+                              u=np.clip(np.concatenate([self._ub, ug]), -_INF, _INF))
+            res = self._osqp.solve(raise_error=False)   # failures are reported by status
+            status = str(res.info.status)
+            ok = status in ("solved", "solved inaccurate") and res.x is not None and bool(
+                np.all(np.isfinite(res.x)))
+            x = res.x if ok else None
+            iters = int(res.info.iter)
+        else:
+            keep = self._daqp_keep
+            if not np.all(keep) and (np.any(lg[~keep] > 1e-9) or np.any(ug[~keep] < -1e-9)):
+                return None, None, "infeasible", False, 0    # 0 outside [l, u] for every U
+            lg, ug = lg[keep], ug[keep]
+            self._daqp.update(f=qv,
+                              bupper=np.concatenate([self._daqp_ub, np.clip(ug, -_INF, _INF)]),
+                              blower=np.concatenate([self._daqp_lb, np.clip(lg, -_INF, _INF)]))
+            x, _, flag, info = self._daqp.solve()
+            status = self._DAQP_STATUS.get(int(flag), f"exit flag {int(flag)}")
+            ok = flag > 0 and bool(np.all(np.isfinite(x)))
+            iters = int(info.get("iterations", -1))
+        if not ok:
+            return None, None, status, False, iters
+        x = np.asarray(x, float)
+        return x[:nU], x[nU:], status, True, iters
+
+    # ------------------------------------------------------------ CVXPY path
+    def _setup_cvxpy(self) -> None:
+        import cvxpy as cp
+
+        nU, Np, q = self.m * self.Np, self.Np, self.n_con
+        U = cp.Variable(nU, name="U")
+        z0 = cp.Parameter(self.N, name="z0")
+        r = cp.Parameter((Np + 1) * self.p, name="r")
+        cost = cp.quad_form(U, cp.psd_wrap(self.H)) + (self._Gt @ z0 + self.D @ r) @ U  # (2.42)
+        cons = []
+        lo_idx = np.flatnonzero(np.isfinite(self._umin_t))
+        hi_idx = np.flatnonzero(np.isfinite(self._umax_t))
+        if lo_idx.size:
+            cons.append(U[lo_idx] >= self._umin_t[lo_idx])
+        if hi_idx.size:
+            cons.append(U[hi_idx] <= self._umax_t[hi_idx])
+        s = None
+        if q:
+            yc = self._Byc @ U + self._Ayc @ z0
+            if self.n_slack:
+                s = cp.Variable(q, nonneg=True, name="s")
+                cost = cost + self.soft_weight * cp.sum_squares(s) + self.soft_linear * cp.sum(s)
+                margin = cp.hstack([s] * Np) if Np > 1 else s
+            else:
+                margin = 0
+            ymax_idx = np.flatnonzero(np.isfinite(self._ymax_t))
+            ymin_idx = np.flatnonzero(np.isfinite(self._ymin_t))
+            if ymax_idx.size:
+                cons.append(yc[ymax_idx] <= self._ymax_t[ymax_idx] + (
+                    margin[ymax_idx] if self.n_slack else 0))
+            if ymin_idx.size:
+                cons.append(yc[ymin_idx] >= self._ymin_t[ymin_idx] - (
+                    margin[ymin_idx] if self.n_slack else 0))
+        self._cp = dict(U=U, s=s, z0=z0, r=r, problem=cp.Problem(cp.Minimize(cost), cons))
+        if not self._cp["problem"].is_dpp():  # pragma: no cover - guards a refactoring slip
+            raise RuntimeError("the CVXPY problem is not DPP")
+        opts = dict(CVXPY_OSQP_DEFAULTS) if self.solver == "OSQP" else {}
+        opts.update(self.solver_options)
+        self._cp_opts = opts
+
+    def _solve_cvxpy(self, z0, r):
+        import cvxpy as cp
+
+        self._cp["z0"].value = z0
+        self._cp["r"].value = r
+        prob = self._cp["problem"]
+        try:
+            prob.solve(solver=self.solver, warm_start=True, **self._cp_opts)
+        except cp.error.SolverError as exc:
+            return None, None, f"solver error: {exc}", False, None
+        status = str(prob.status)
+        U = self._cp["U"].value
+        ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and U is not None
+        if not ok:
+            return None, None, status, False, None
+        s = self._cp["s"].value if self._cp["s"] is not None else np.zeros(0)
+        iters = getattr(prob.solver_stats, "num_iters", None)
+        return np.asarray(U, float), np.asarray(s, float), status, True, iters
+
+    def __repr__(self):
+        return (f"KoopmanMPC(N={self.N}, m={self.m}, horizon={self.Np}, output={self.output}, "
+                f"path={self.path!r}, solver={self.solver!r})")

@@ -1,0 +1,386 @@
+"""Nonlinear MPC on the true model (2.41): the baselines Koopman MPC is compared against.
+
+Same cost (3.5), horizon and bounds as :class:`koopedu.KoopmanMPC`, but the prediction is
+the nonlinear plant x_{i+1} = F(x_i, u_i) (RK4 of f over one sampling step), so the
+problem is a non-convex NLP solved afresh at every step.
+
+Two methods:
+
+``"ipopt"``
+    CasADi + IPOPT, multiple shooting (states x_0..x_Np and inputs are variables, the
+    RK4 step is an equality constraint per stage), built from SX symbols (an expanded
+    expression graph, several times faster to evaluate than MX), exact derivatives by
+    automatic differentiation, warm-started from the previous solution shifted by one
+    step (primal variables and multipliers). This is the fair, state-of-the-art baseline.
+``"slsqp"``
+    Single shooting with ``scipy.optimize.minimize(method="SLSQP")``: only the inputs are
+    variables, the cost simulates the model with numpy RK4, and gradients come from
+    finite differences (Np + 1 simulations per gradient). This is the analogue of the
+    thesis's MATLAB ``fmincon`` and shows where its 560 s per 10 s simulation
+    (Table 3.5) came from. Seconds per step at Np = 100: run it in a closed loop for a
+    few steps only.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .._validation import as_array, check_choice, check_int, check_positive
+from ._common import (
+    MPCFailure,
+    MPCSolution,
+    bound_vector,
+    check_lower_upper,
+    check_on_failure,
+    fallback_sequence,
+    reference_matrix,
+    row_indices,
+    tracking_cost,
+    weight_matrix,
+)
+
+__all__ = ["NonlinearMPC"]
+
+METHODS = ("ipopt", "slsqp")
+
+IPOPT_DEFAULTS = {
+    "ipopt.print_level": 0,
+    "print_time": False,
+    "ipopt.sb": "yes",
+    "ipopt.tol": 1e-8,
+    "ipopt.max_iter": 500,
+    "ipopt.linear_solver": "mumps",
+}
+IPOPT_WARM = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.warm_start_bound_push": 1e-8,
+    "ipopt.warm_start_mult_bound_push": 1e-8,
+    "ipopt.mu_init": 1e-5,
+}
+
+
+class NonlinearMPC:
+    """Nonlinear MPC on the true model, the baseline of thesis 3.5-3.6 (problem 2.41).
+
+    Parameters
+    ----------
+    system : ControlSystem
+        The model; for ``"ipopt"`` its f must be written with :mod:`koopedu.systems.ops`
+        (so ``system.casadi_step`` exists).
+    dt : float
+        Sampling time, s.
+    horizon : int
+        Np >= 1.
+    Q, R, QN : float or arrays
+        Weights of (3.5) on the tracked states ``x[output]`` and on u; QN defaults to Q.
+    u_min, u_max : float or array (m,), optional
+        Hard input bounds.
+    y_min, y_max : float or array (n_con,), optional
+        Bounds on ``x[constrained]`` at i = 1..Np; soft by default, as in KoopmanMPC
+        (one slack per bounded state shared over the horizon).
+    output : int or sequence of int, optional
+        Tracked states (rows of x); default all.
+    constrained : int or sequence of int, optional
+        Bounded states; default ``output``.
+    soft, soft_weight, soft_linear
+        As in :class:`koopedu.KoopmanMPC`.
+    method : {"ipopt", "slsqp"}
+    warm_start : bool
+        Start each solve from the previous solution shifted by one step (default True).
+    solver_options : dict, optional
+        CasADi/IPOPT options (``"ipopt.tol"``, ...) for ``"ipopt"``; ``scipy`` options
+        (``maxiter``, ``ftol``) for ``"slsqp"``.
+    on_failure : {"raise", "fallback"}
+        As in :class:`koopedu.KoopmanMPC`. IPOPT's "Solved_To_Acceptable_Level" counts as
+        success (its status is recorded).
+
+    Notes
+    -----
+    The controller's internal state is the predicted plant state, so the loop's open-loop
+    and re-initialized modes (3.5-3.6) apply to it as to Koopman MPC.
+    """
+
+    def __init__(self, system, dt: float, horizon: int = 100, *, Q, R, QN=None, u_min=None,
+                 u_max=None, y_min=None, y_max=None, output=None, constrained=None,
+                 soft: bool = True, soft_weight: float = 1e5, soft_linear: float = 1e4,
+                 method: str = "ipopt", warm_start: bool = True,
+                 solver_options: dict | None = None, on_failure: str = "raise"):
+        for attr in ("n_states", "n_inputs", "step", "simulate"):
+            if not hasattr(system, attr):
+                raise ValueError(f"`system` must be a koopedu ControlSystem, got "
+                                 f"{type(system).__name__}")
+        self.system = system
+        self.dt = check_positive(dt, "dt")
+        self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
+        self.n, self.m = system.n_states, system.n_inputs
+        self.output = row_indices(output, self.n, "output")
+        self.p = len(self.output)
+        self.Q = weight_matrix(Q, self.p, "Q")
+        self.R = weight_matrix(R, self.m, "R")
+        self.QN = self.Q.copy() if QN is None else weight_matrix(QN, self.p, "QN")
+        self.u_min = bound_vector(u_min, self.m, "u_min", -np.inf)
+        self.u_max = bound_vector(u_max, self.m, "u_max", np.inf)
+        check_lower_upper(self.u_min, self.u_max, "u_min", "u_max")
+        has_y = y_min is not None or y_max is not None
+        if has_y:
+            self.constrained = row_indices(self.output if constrained is None else constrained,
+                                           self.n, "constrained")
+        else:
+            if constrained is not None:
+                raise ValueError("`constrained` given without `y_min` or `y_max`")
+            self.constrained = []
+        self.n_con = len(self.constrained)
+        self.y_min = bound_vector(y_min, self.n_con, "y_min", -np.inf)
+        self.y_max = bound_vector(y_max, self.n_con, "y_max", np.inf)
+        check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
+        self.soft = bool(soft)
+        self.soft_weight = check_positive(soft_weight, "soft_weight")
+        self.soft_linear = float(soft_linear)
+        if self.soft_linear < 0:
+            raise ValueError(f"`soft_linear` must be >= 0, got {soft_linear!r}")
+        self.n_slack = self.n_con if (self.soft and has_y) else 0
+        self.method = check_choice(method, "method", METHODS)
+        self.warm_start = bool(warm_start)
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
+        self.solver_options = dict(solver_options or {})
+        self.on_failure = check_on_failure(on_failure)
+        self.last: MPCSolution | None = None
+        self._previous_u: np.ndarray | None = None
+        self._warm: dict | None = None
+        if self.method == "ipopt":
+            self._build_ipopt()
+
+    # ------------------------------------------------------------ controller interface
+    @property
+    def n_outputs(self) -> int:
+        return self.p
+
+    def initial_state(self, x) -> np.ndarray:
+        """The internal state is the plant state itself: x (n,)."""
+        x = as_array(x, "x", ndim=1)
+        if x.shape != (self.n,):
+            raise ValueError(f"`x` must have shape ({self.n},), found {x.shape}")
+        return x.copy()
+
+    def predict_state(self, x, u) -> np.ndarray:
+        """The model's next state F(x, u) (RK4 over dt), for the open-loop modes (3.5-3.6)."""
+        return self.system.step(x, np.atleast_1d(np.asarray(u, float)), self.dt)
+
+    def output_of(self, x) -> np.ndarray:
+        return np.asarray(x)[self.output]
+
+    def control(self, x, y_ref) -> np.ndarray:
+        """u_0 for the measured state x (n,) and reference y_ref (p, Np+1) or (p,)."""
+        return self.control_from(self.initial_state(x), y_ref)
+
+    def control_from(self, x0, y_ref) -> np.ndarray:
+        """u_0 from a given initial state x0 (n,); see :meth:`control`."""
+        t0 = time.perf_counter()
+        x0 = self.initial_state(x0)
+        ref = reference_matrix(y_ref, self.p, self.Np)
+        if self.method == "ipopt":
+            U, slack, status, ok, iters = self._solve_ipopt(x0, ref)
+        else:
+            U, slack, status, ok, iters = self._solve_slsqp(x0, ref)
+        if ok:
+            self._previous_u = U
+        elif self.on_failure == "fallback":
+            U = fallback_sequence(self._previous_u, self.m, self.Np, self.u_min, self.u_max)
+            self._previous_u = U
+            self._warm = None
+        else:
+            U = np.full((self.m, self.Np), np.nan)
+            self._warm = None
+        if not ok:
+            slack = np.full(self.n_slack, np.nan)
+        if np.all(np.isfinite(U)):
+            Y = self.system.simulate(x0, U, self.dt)[self.output]
+        else:
+            Y = np.full((self.p, self.Np + 1), np.nan)
+        sol = MPCSolution(u=U, y_pred=Y, status=status, ok=ok,
+                          solve_time=time.perf_counter() - t0,
+                          cost=tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
+                          slack=np.asarray(slack, float), fallback=not ok and
+                          self.on_failure == "fallback", iterations=iters)
+        self.last = sol
+        if not ok and self.on_failure == "raise":
+            raise MPCFailure(f"NonlinearMPC ({self.method}): the solve failed with status "
+                             f"{status!r}; pass on_failure='fallback' to apply the shifted "
+                             "previous plan instead", sol)
+        return sol.u0
+
+    def reset(self) -> None:
+        """Forget the previous solution (warm start and fallback plan)."""
+        self.last = None
+        self._previous_u = None
+        self._warm = None
+
+    # ------------------------------------------------------------ IPOPT, multiple shooting
+    def _build_ipopt(self) -> None:
+        import casadi as ca
+
+        n, m, Np, p, q, ns = self.n, self.m, self.Np, self.p, self.n_con, self.n_slack
+        F = self.system.casadi_step(self.dt)              # RK4, SX
+        X = ca.SX.sym("X", n, Np + 1)
+        U = ca.SX.sym("U", m, Np)
+        S = ca.SX.sym("S", ns)
+        x0 = ca.SX.sym("x0", n)
+        Rf = ca.SX.sym("r", p, Np + 1)
+        Qc, Rc, QNc = ca.DM(self.Q), ca.DM(self.R), ca.DM(self.QN)
+        J = 0
+        g = [X[:, 0] - x0]                                  # x_0 = x_k
+        for i in range(Np):
+            e = X[self.output, i] - Rf[:, i]
+            J += ca.mtimes([e.T, Qc, e]) + ca.mtimes([U[:, i].T, Rc, U[:, i]])
+            g.append(X[:, i + 1] - F(X[:, i], U[:, i]))     # multiple shooting (2.41)
+        e = X[self.output, Np] - Rf[:, Np]
+        J += ca.mtimes([e.T, QNc, e])
+        lbg = [np.zeros(n * (Np + 1))]
+        ubg = [np.zeros(n * (Np + 1))]
+        # Bounds on the constrained states, i = 1..Np.
+        lbx_X = np.full((n, Np + 1), -np.inf)
+        ubx_X = np.full((n, Np + 1), np.inf)
+        if q and ns == 0:                                   # hard: variable bounds
+            for j, row in enumerate(self.constrained):
+                lbx_X[row, 1:] = self.y_min[j]
+                ubx_X[row, 1:] = self.y_max[j]
+        elif ns:                                            # soft: y - s <= y_max, y + s >= y_min
+            J += self.soft_weight * ca.sumsqr(S) + self.soft_linear * ca.sum1(S)
+            for j, row in enumerate(self.constrained):
+                g.append((X[row, 1:] - S[j]).T)
+                lbg.append(np.full(Np, -np.inf))
+                ubg.append(np.full(Np, self.y_max[j]))
+                g.append((X[row, 1:] + S[j]).T)
+                lbg.append(np.full(Np, self.y_min[j]))
+                ubg.append(np.full(Np, np.inf))
+        w = ca.vertcat(ca.vec(X), ca.vec(U), S)
+        par = ca.vertcat(x0, ca.vec(Rf))
+        opts = dict(IPOPT_DEFAULTS)
+        if self.warm_start:
+            opts.update(IPOPT_WARM)
+        opts.update(self.solver_options)
+        nlp = {"x": w, "p": par, "f": J, "g": ca.vertcat(*g)}
+        self._nlp = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+        self._lbg = np.concatenate(lbg)
+        self._ubg = np.concatenate(ubg)
+        self._lbx = np.concatenate([lbx_X.reshape(-1, order="F"),
+                                    np.tile(self.u_min, Np), np.zeros(ns)])
+        self._ubx = np.concatenate([ubx_X.reshape(-1, order="F"), np.tile(self.u_max, Np),
+                                    np.full(ns, np.inf)])
+        self._n_w = w.shape[0]
+
+    def _initial_guess(self, x0):
+        """Shifted previous solution (primal and multipliers), or a rollout of u = 0."""
+        n, m, Np, ns = self.n, self.m, self.Np, self.n_slack
+        if self.warm_start and self._warm is not None:
+            w = self._warm["w"]
+            X = w[:n * (Np + 1)].reshape(n, Np + 1, order="F")
+            U = w[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
+            S = w[n * (Np + 1) + m * Np:]
+            Xs = np.hstack([X[:, 1:], X[:, -1:]])
+            Xs[:, 0] = x0
+            Us = np.hstack([U[:, 1:], U[:, -1:]])
+            w0 = np.concatenate([Xs.reshape(-1, order="F"), Us.reshape(-1, order="F"), S])
+            lam_x, lam_g = self._warm["lam_x"], self._warm["lam_g"]
+            # shift the multipliers of the stage blocks the same way
+            lx_X = lam_x[:n * (Np + 1)].reshape(n, Np + 1, order="F")
+            lx_U = lam_x[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
+            lam_x = np.concatenate([np.hstack([lx_X[:, 1:], lx_X[:, -1:]]).reshape(-1, order="F"),
+                                    np.hstack([lx_U[:, 1:], lx_U[:, -1:]]).reshape(-1, order="F"),
+                                    lam_x[n * (Np + 1) + m * Np:]])
+            lg_dyn = lam_g[:n * (Np + 1)].reshape(n, Np + 1, order="F")
+            lam_g = np.concatenate([np.hstack([lg_dyn[:, 1:], lg_dyn[:, -1:]]).reshape(-1, order="F"),
+                                    lam_g[n * (Np + 1):]])
+            return w0, lam_x, lam_g
+        U = np.clip(np.zeros((m, Np)), self.u_min[:, None], self.u_max[:, None])
+        X = self.system.simulate(x0, U, self.dt)
+        if not np.all(np.isfinite(X)):
+            X = np.repeat(x0[:, None], Np + 1, axis=1)
+        w0 = np.concatenate([X.reshape(-1, order="F"), U.reshape(-1, order="F"), np.zeros(ns)])
+        return w0, None, None
+
+    def _solve_ipopt(self, x0, ref):
+        n, m, Np = self.n, self.m, self.Np
+        w0, lam_x, lam_g = self._initial_guess(x0)
+        args = dict(x0=w0, p=np.concatenate([x0, ref.reshape(-1, order="F")]), lbx=self._lbx,
+                    ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
+        if lam_x is not None:
+            args.update(lam_x0=lam_x, lam_g0=lam_g)
+        try:
+            res = self._nlp(**args)
+        except RuntimeError as exc:
+            return None, None, f"error: {exc}", False, None
+        stats = self._nlp.stats()
+        status = str(stats.get("return_status", "unknown"))
+        ok = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
+        w = np.asarray(res["x"], float).reshape(-1)
+        ok = ok and bool(np.all(np.isfinite(w)))
+        iters = stats.get("iter_count")
+        if not ok:
+            return None, None, status, False, iters
+        self._warm = {"w": w, "lam_x": np.asarray(res["lam_x"], float).reshape(-1),
+                      "lam_g": np.asarray(res["lam_g"], float).reshape(-1)}
+        U = w[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
+        S = w[n * (Np + 1) + m * Np:]
+        return U, S, status, True, iters
+
+    # ------------------------------------------------------------ SLSQP, single shooting
+    def _slsqp_cost(self, v, x0, ref):
+        m, Np, ns = self.m, self.Np, self.n_slack
+        U = v[:m * Np].reshape(Np, m).T
+        X = self.system.simulate(x0, U, self.dt)
+        if not np.all(np.isfinite(X)):
+            return 1e20
+        J = tracking_cost(X[self.output], ref, U, self.Q, self.R, self.QN)
+        if ns:
+            s = v[m * Np:]
+            J += self.soft_weight * float(s @ s) + self.soft_linear * float(np.sum(s))
+        return J
+
+    def _slsqp_constraints(self, v, x0):
+        """Output bounds as g(v) >= 0: [y_max + s - y; y - y_min + s] over i = 1..Np."""
+        m, Np, ns = self.m, self.Np, self.n_slack
+        U = v[:m * Np].reshape(Np, m).T
+        Y = self.system.simulate(x0, U, self.dt)[self.constrained, 1:]
+        s = v[m * Np:][:, None] if ns else 0.0
+        parts = []
+        up = np.isfinite(self.y_max)
+        lo = np.isfinite(self.y_min)
+        parts.append(((self.y_max[:, None] + s) - Y)[up].ravel())
+        parts.append((Y - (self.y_min[:, None] - s))[lo].ravel())
+        return np.concatenate(parts)
+
+    def _solve_slsqp(self, x0, ref):
+        from scipy.optimize import minimize
+
+        m, Np, ns = self.m, self.Np, self.n_slack
+        if self.warm_start and self._previous_u is not None:
+            U0 = np.hstack([self._previous_u[:, 1:], self._previous_u[:, -1:]])
+        else:
+            U0 = np.zeros((m, Np))
+        U0 = np.clip(U0, self.u_min[:, None], self.u_max[:, None])
+        v0 = np.concatenate([U0.T.reshape(-1), np.zeros(ns)])
+        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi)
+                  for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np))]
+        bounds += [(0.0, None)] * ns
+        cons = []
+        if self.n_con:
+            cons = [{"type": "ineq", "fun": self._slsqp_constraints, "args": (x0,)}]
+        opts = {"maxiter": 100, "ftol": 1e-6}
+        opts.update(self.solver_options)
+        res = minimize(self._slsqp_cost, v0, args=(x0, ref), method="SLSQP", bounds=bounds,
+                       constraints=cons, options=opts)
+        status = str(res.message)
+        ok = bool(res.success) and bool(np.all(np.isfinite(res.x)))
+        if not ok:
+            return None, None, status, False, int(res.nit)
+        U = res.x[:m * Np].reshape(Np, m).T
+        U = np.clip(U, self.u_min[:, None], self.u_max[:, None])
+        return U, res.x[m * Np:], status, True, int(res.nit)
+
+    def __repr__(self):
+        return (f"NonlinearMPC({self.system.name}, horizon={self.Np}, output={self.output}, "
+                f"method={self.method!r})")

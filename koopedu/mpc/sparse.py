@@ -1,0 +1,117 @@
+"""The sparse Koopman MPC problem (2.39): lifted states z_i and inputs u_i both variables.
+
+This is the problem before condensing. It is larger (N (Np+1) + m Np variables) and its
+size grows with the lift dimension N, which is exactly what the dense form (2.42) avoids;
+koopedu keeps it as an independent reference that the tests use to prove the condensed
+matrices of :mod:`koopedu.mpc.condense` right. Same cost (3.5), bounds and soft
+constraints as :class:`koopedu.KoopmanMPC`, written directly in CVXPY.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .koopman import _LinearMPC
+
+__all__ = ["SparseMPC"]
+
+
+def _sqrtm_psd(W: np.ndarray) -> np.ndarray:
+    """The symmetric square root of a PSD matrix (W = S S)."""
+    w, V = np.linalg.eigh(W)
+    return (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
+
+
+class SparseMPC(_LinearMPC):
+    """Koopman MPC in the sparse form (2.39), solved with CVXPY.
+
+        minimize    sum_{i<Np} (y_i - r_i)^T Q (y_i - r_i) + u_i^T R u_i + (y_Np - r_Np)^T QN (y_Np - r_Np)
+        subject to  z_{i+1} = A z_i + B u_i,  y_i = C[output] z_i,
+                    u_min <= u_i <= u_max,    y_min <= C[constrained] z_i <= y_max (i >= 1)
+        parameter   z_0 = psi(x_k)
+
+    Parameters are those of :class:`koopedu.KoopmanMPC` (``model, horizon, Q, R, QN,
+    u_min, u_max, y_min, y_max, output, constrained, soft, soft_weight, soft_linear,
+    on_failure``), plus
+
+    solver : str
+        CVXPY solver (default ``"CLARABEL"``, an interior-point method: accurate, not fast).
+    solver_options : dict, optional
+        Keywords for ``problem.solve``.
+
+    Notes
+    -----
+    A reference implementation, not a fast controller: every solve re-canonicalizes a
+    problem whose size grows with N.
+    """
+
+    def __init__(self, model, horizon: int = 100, *, Q, R, QN=None, u_min=None, u_max=None,
+                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
+                 soft_weight: float = 1e5, soft_linear: float = 1e4, solver: str = "CLARABEL",
+                 solver_options: dict | None = None, on_failure: str = "raise"):
+        super().__init__(model, horizon, Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max,
+                         y_min=y_min, y_max=y_max, output=output, constrained=constrained,
+                         soft=soft, soft_weight=soft_weight, soft_linear=soft_linear,
+                         on_failure=on_failure)
+        if solver_options is not None and not isinstance(solver_options, dict):
+            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
+        self.solver = str(solver).upper()
+        self.solver_options = dict(solver_options or {})
+        self._build()
+
+    def _build(self) -> None:
+        import cvxpy as cp
+
+        Np, N, m, p, q = self.Np, self.N, self.m, self.p, self.n_con
+        Z = cp.Variable((N, Np + 1), name="z")
+        U = cp.Variable((m, Np), name="u")
+        z0 = cp.Parameter(N, name="z0")
+        r = cp.Parameter((p, Np + 1), name="r")
+        s = cp.Variable(q, nonneg=True, name="s") if self.n_slack else None
+        cons = [Z[:, 0] == z0]
+        cost = 0
+        # (y - r)^T Q (y - r) = ||Q^(1/2) (y - r)||^2: a sum of squares keeps the problem DPP
+        sqrtQ, sqrtQN = _sqrtm_psd(self.Q), _sqrtm_psd(self.QN)
+        for i in range(Np):
+            cons.append(Z[:, i + 1] == self.A @ Z[:, i] + self.B @ U[:, i])      # (2.39)
+            e = self.Cy @ Z[:, i] - r[:, i]
+            cost = cost + cp.sum_squares(sqrtQ @ e) + cp.quad_form(U[:, i], cp.psd_wrap(self.R))
+            for j in range(m):
+                if np.isfinite(self.u_min[j]):
+                    cons.append(U[j, i] >= self.u_min[j])
+                if np.isfinite(self.u_max[j]):
+                    cons.append(U[j, i] <= self.u_max[j])
+        e = self.Cy @ Z[:, Np] - r[:, Np]
+        cost = cost + cp.sum_squares(sqrtQN @ e)
+        for i in range(1, Np + 1):
+            for j in range(q):
+                yc = self.Cc[j] @ Z[:, i]
+                slack = s[j] if s is not None else 0
+                if np.isfinite(self.y_max[j]):
+                    cons.append(yc <= self.y_max[j] + slack)
+                if np.isfinite(self.y_min[j]):
+                    cons.append(yc >= self.y_min[j] - slack)
+        if s is not None:
+            cost = cost + self.soft_weight * cp.sum_squares(s) + self.soft_linear * cp.sum(s)
+        self._cp = dict(Z=Z, U=U, s=s, z0=z0, r=r, problem=cp.Problem(cp.Minimize(cost), cons))
+
+    def _solve(self, z0, ref):
+        import cvxpy as cp
+
+        self._cp["z0"].value = z0
+        self._cp["r"].value = ref
+        prob = self._cp["problem"]
+        try:
+            prob.solve(solver=self.solver, **self.solver_options)
+        except cp.error.SolverError as exc:
+            return None, None, f"solver error: {exc}", False, None
+        status = str(prob.status)
+        Uv = self._cp["U"].value
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or Uv is None:
+            return None, None, status, False, None
+        s = self._cp["s"].value if self._cp["s"] is not None else np.zeros(0)
+        # time-major stacking U = [u_0; ...; u_{Np-1}], as the dense form
+        return np.asarray(Uv, float).T.reshape(-1), np.asarray(s, float), status, True, None
+
+    def __repr__(self):
+        return f"SparseMPC(N={self.N}, m={self.m}, horizon={self.Np}, solver={self.solver!r})"

@@ -1,0 +1,687 @@
+"""Rocket landers for unit 07 (thesis 3.7): a 1-D vertical lander and a planar point mass.
+
+Forces (thesis 3.6-3.13), all in SI units:
+
+    gravity   F_G = G m M / (R + h)^2 = m g R^2 / (R + h)^2              (3.6)
+              (g is the surface gravity; R = ``planet_radius``, Earth's by default;
+              R = inf gives F_G = m g)
+    drag      F_D = 1/2 rho |v|^2 S_ref C_D, opposing the velocity         (3.8)
+              rho = rho0 exp(-beta h)
+    thrust    F_T, bounded thrust_min <= |F_T| <= thrust_max               (3.20)
+    mass flow dm/dt = -|F_T| / (Isp g0)                                    (3.19, last row;
+              the thesis prints -F_T / Isp with Isp in m/s; here Isp is in seconds)
+
+**VerticalLander** (3.13)-(3.15): state ``[h, v, m]`` (altitude m, vertical velocity m/s,
+positive up, mass kg), input ``[T]`` (thrust N, pointing up, T >= 0)::
+
+    h' = v
+    v' = (T - 1/2 rho v |v| S_ref C_D) / m - g(h)        (3.13: a = (F_T - F_D - F_G) / m)
+    m' = -T / (Isp g0)
+
+(3.14)-(3.15) of the thesis are the semi-implicit Euler steps of these equations; koopedu
+integrates them with RK4 instead (:meth:`ControlSystem.step`).
+
+**PlanarLander**: the thesis's (3.19) with the lift set to zero (C_L = 0; the model of
+Wang and Song 2018, REFERENCES.md s.4), written in Cartesian coordinates. (3.19) in polar
+form, over a flat planet, in SI units (the thesis prints it normalized, g = 1/r^2)::
+
+    r'     = V sin(gamma)                                   (altitude rate, h = r - R)
+    s'     = V cos(gamma)                                   (downrange rate)
+    V'     = (-F_T cos(eps) - F_D) / m - g sin(gamma)
+    gamma' = (-F_T sin(eps) + F_L) / (m V) - g cos(gamma) / V
+    m'     = -F_T / (Isp g0)
+
+with gamma the flight-path angle above the horizon and eps the angle between the thrust
+and the negative velocity. Change variables to x = s, h = r - R, v_x = V cos(gamma),
+v_h = V sin(gamma), and write e_V = (cos gamma, sin gamma) (along the velocity),
+e_n = (-sin gamma, cos gamma) (normal to it). The thrust vector is
+T = -F_T (cos(eps) e_V + sin(eps) e_n). Then
+
+    d/dt (v_x, v_h) = V' e_V + V gamma' e_n
+                    = (T - F_D e_V + F_L e_n) / m - g (sin(gamma) e_V + cos(gamma) e_n)
+                    = (T - F_D e_V + F_L e_n) / m - g (0, 1),
+
+because sin(gamma) e_V + cos(gamma) e_n = (0, 1). With F_L = 0 this is the planar model:
+state ``[x, h, v_x, v_h, m]`` (downrange m, altitude m, their velocities m/s, mass kg),
+input ``[T_x, T_h]`` (thrust vector N)::
+
+    x' = v_x,  h' = v_h
+    (v_x, v_h)' = (T - 1/2 rho |v| v S_ref C_D) / m - (0, g(h))
+    m' = -|T| / (Isp g0)
+
+The Cartesian form has no singularity at V = 0 (the polar gamma' divides by V), which is
+where a landing ends.
+
+**Events.** Touchdown (altitude crossing 0) and an empty tank (m reaching m_dry; the
+thrust is then zero) are events. :meth:`Lander.advance` applies one control period to the
+plant (thrust saturation, the empty-tank cut-off inside the period, and the touchdown
+instant found inside the period by root finding on the RK4 step), so a controller can step
+the plant one period at a time; :meth:`Lander.simulate_until_touchdown` loops it and
+returns a :class:`LandingRun`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .._validation import ShapeError, as_array, check_nonnegative, check_positive
+from . import ops
+from .base import ControlSystem, rk4_step
+
+__all__ = ["LanderParams", "Lander", "VerticalLander", "PlanarLander", "LandingRun", "EVENTS"]
+
+#: How a landing simulation can end.
+EVENTS = ("touchdown", "empty_tank", "timeout")
+
+_THRUST_EPS = 1e-6  # N: |T| is written |T|^2 / (sqrt(|T|^2 + eps^2) + eps), smooth at T = 0
+_SPEED_EPS = 1e-6   # m/s: |v| in the drag is sqrt(|v|^2 + eps^2), smooth at v = 0
+
+
+@dataclass(frozen=True)
+class LanderParams:
+    """Vehicle and planet parameters of a lander, SI units (REFERENCES.md s.4 defaults).
+
+    The defaults are the vehicle of Wang and Song (2018), the planar model (3.19) with
+    C_L = 0: 55 t wet, 49 t dry, 412.7 to 1375.6 kN, Isp 443 s, S_ref 8 m^2, C_D 0.25,
+    Earth sea-level air with a 10 km density scale height. Another planet or no atmosphere
+    is a parameter change, e.g. ``LanderParams(rho0=0.0, g=1.62)`` (the Moon) or
+    ``veh.replace(rho0=0.0)``.
+
+    Attributes
+    ----------
+    m0 : float
+        Initial (wet) mass, kg.
+    m_dry : float
+        Dry (structural) mass, kg; the tank is empty at m = m_dry.
+    isp : float
+        Specific impulse, s.
+    g0 : float
+        Standard gravity used to define Isp, m/s^2 (exhaust speed = isp * g0).
+    thrust_min, thrust_max : float
+        Engine thrust bounds, N (the engine is throttleable between them, not restartable).
+    s_ref : float
+        Aerodynamic reference area, m^2.
+    c_d : float
+        Drag coefficient, dimensionless.
+    rho0 : float
+        Air density at the surface, kg/m^3 (0: no atmosphere).
+    beta : float
+        Inverse density scale height, 1/m: rho = rho0 exp(-beta h).
+    g : float
+        Surface gravity of the planet, m/s^2.
+    planet_radius : float
+        Planet radius R, m (default: Earth's mean radius, 6.371e6 m). Gravity is
+        inverse-square, g(h) = g R^2 / (R + h)^2, as the thesis's (3.6); ``inf`` gives
+        constant g. Over a 3 km descent the two differ by 0.09 % in g and by 0.7 kg in the
+        vertical bang-bang fuel: the REFERENCES.md re-solves (4740.8 kg and 3996.3 kg) are
+        reproduced to 0.1 kg with R = 6.371e6 m (4740.8 / 3996.3 kg) and not with constant
+        g (4741.5 / 3996.6 kg), so they used inverse-square gravity.
+    """
+
+    m0: float = 55_000.0
+    m_dry: float = 49_000.0
+    isp: float = 443.0
+    g0: float = 9.81
+    thrust_min: float = 412.7e3
+    thrust_max: float = 1375.6e3
+    s_ref: float = 8.0
+    c_d: float = 0.25
+    rho0: float = 1.225
+    beta: float = 1e-4
+    g: float = 9.81
+    planet_radius: float = 6.371e6
+
+    def __post_init__(self):
+        for name in ("m0", "m_dry", "isp", "g0", "thrust_max"):
+            check_positive(getattr(self, name), name)
+        for name in ("thrust_min", "s_ref", "c_d", "rho0", "beta", "g"):
+            check_nonnegative(getattr(self, name), name)
+        if self.m_dry > self.m0:
+            raise ValueError(f"`m_dry` must be <= `m0`, got m_dry={self.m_dry!r} > m0={self.m0!r}")
+        if self.thrust_min > self.thrust_max:
+            raise ValueError(f"`thrust_min` must be <= `thrust_max`, got "
+                             f"{self.thrust_min!r} > {self.thrust_max!r}")
+        r = float(self.planet_radius)
+        if np.isnan(r) or r <= 0:
+            raise ValueError(f"`planet_radius` must be > 0 (inf for constant gravity), "
+                             f"got {self.planet_radius!r}")
+
+    def replace(self, **changes) -> LanderParams:
+        """A copy with some fields changed; unknown field names raise ``ValueError``."""
+        names = {f.name for f in dataclasses.fields(self)}
+        bad = sorted(set(changes) - names)
+        if bad:
+            raise ValueError(f"unknown LanderParams field(s) {bad}; valid fields are "
+                             f"{sorted(names)}")
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def alpha(self) -> float:
+        """Fuel per impulse 1 / (Isp g0), kg/(N s): dm/dt = -alpha |T|."""
+        return 1.0 / (self.isp * self.g0)
+
+    @property
+    def fuel_capacity(self) -> float:
+        """Usable propellant m0 - m_dry, kg."""
+        return self.m0 - self.m_dry
+
+    def gravity(self, h):
+        """Gravitational acceleration g(h) = g R^2 / (R + h)^2 (m/s^2) at altitude h (m), (3.6).
+
+        Works on numpy arrays and CasADi symbols.
+        """
+        if np.isinf(self.planet_radius):
+            return self.g + 0.0 * h
+        R = self.planet_radius
+        return self.g * R * R / ((R + h) * (R + h))
+
+    def potential(self, h):
+        """Gravitational potential energy per unit mass above the surface, J/kg:
+        g R h / (R + h) (g h when R = inf), so that d/dt potential = g(h) h'."""
+        if np.isinf(self.planet_radius):
+            return self.g * h
+        R = self.planet_radius
+        return self.g * R * h / (R + h)
+
+    def density(self, h):
+        """Air density rho0 exp(-beta h), kg/m^3, at altitude h (m), (3.8)."""
+        return self.rho0 * ops.exp(-self.beta * h)
+
+
+@dataclass
+class LandingRun:
+    """The record of one landing: a plant simulation from x0 to an event.
+
+    Produced by :meth:`Lander.simulate_until_touchdown` (any controller given as a
+    ``thrust(t, x)`` policy) or assembled with :meth:`from_trajectory` by a custom loop;
+    :func:`koopedu.landing.score` reads it.
+
+    Attributes
+    ----------
+    t : array, shape (T+1,)
+        Sample times, s. The last interval is shorter when the event happened inside it.
+    x : array, shape (n, T+1)
+        States at ``t``; ``x[:, -1]`` is the state at the event.
+    u : array, shape (m, T)
+        Thrust applied on each interval (after saturation and the empty-tank cut-off), N.
+    event : str
+        How the run ended: ``"touchdown"`` (altitude reached 0), ``"empty_tank"`` (the
+        tank ran dry and the run was stopped there) or ``"timeout"``.
+    empty_tank : bool
+        Whether m reached m_dry at some point (the engine then gives no thrust).
+    touchdown_velocity : array, shape (d,)
+        Velocity at the last sample, m/s: ``[v_h]`` (vertical) or ``[v_x, v_h]`` (planar).
+    touchdown_speed : float
+        Its norm, m/s.
+    touchdown_position : float
+        Downrange at the last sample, m (0.0 for the vertical lander).
+    fuel_used : float
+        m(0) - m(end), kg.
+    target : float
+        Downrange of the landing pad, m (0.0 for the vertical lander).
+    kind : str
+        ``"vertical"`` or ``"planar"``.
+    solve_times : array, shape (T,), optional
+        Controller time per call, s, if the controller recorded it.
+    info : dict
+        Anything else a controller wants to keep (e.g. solver statuses).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    event: str
+    empty_tank: bool
+    touchdown_velocity: np.ndarray
+    touchdown_speed: float
+    touchdown_position: float
+    fuel_used: float
+    target: float
+    kind: str
+    solve_times: np.ndarray | None = None
+    info: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_trajectory(cls, lander: Lander, t, x, u, event: str, *, target: float | None = None,
+                        solve_times=None, info: dict | None = None) -> LandingRun:
+        """Build a run from arrays t (T+1,), x (n, T+1), u (m, T) recorded by any loop."""
+        if not isinstance(lander, Lander):
+            raise ValueError(f"`lander` must be a VerticalLander or PlanarLander, got "
+                             f"{type(lander).__name__}")
+        if event not in EVENTS:
+            raise ValueError(f"unknown `event` {event!r}; valid choices are {EVENTS}")
+        t = as_array(t, "t", ndim=1)
+        x = as_array(x, "x", ndim=2)
+        u = as_array(u, "u", ndim=2)
+        T = t.size - 1
+        if x.shape != (lander.n_states, T + 1):
+            raise ShapeError(f"`x` must have shape ({lander.n_states}, {T + 1}) for `t` of "
+                             f"{T + 1} samples, found {x.shape}")
+        if u.shape != (lander.n_inputs, T):
+            raise ShapeError(f"`u` must have shape ({lander.n_inputs}, {T}), found {u.shape}")
+        xf = x[:, -1]
+        vel = lander.velocity(xf)
+        p = lander.params
+        empty = bool(np.min(x[-1]) <= p.m_dry * (1 + 1e-12))
+        return cls(t=t, x=x, u=u, event=event, empty_tank=empty,
+                   touchdown_velocity=vel, touchdown_speed=float(np.linalg.norm(vel)),
+                   touchdown_position=lander.downrange(xf),
+                   fuel_used=float(x[-1, 0] - x[-1, -1]),
+                   target=float(lander.reference_target if target is None else target),
+                   kind=lander.kind,
+                   solve_times=None if solve_times is None else np.asarray(solve_times, float),
+                   info=dict(info or {}))
+
+    @property
+    def t_f(self) -> float:
+        """Duration of the run, s."""
+        return float(self.t[-1] - self.t[0])
+
+    @property
+    def miss(self) -> float:
+        """Distance from the pad at the end, m: |downrange - target|."""
+        return abs(self.touchdown_position - self.target)
+
+
+class Lander(ControlSystem):
+    """Common machinery of the two landers (do not instantiate; use a subclass).
+
+    Subclasses define ``kind``, the index of altitude, velocity and mass in the state, and
+    the right-hand side.
+    """
+
+    kind = ""
+    reference_target = 0.0
+    _h = 0  # index of altitude
+    _vel: tuple = ()  # indices of velocity components
+
+    def __init__(self, params: LanderParams | None, rhs, n_states, n_inputs, state_names,
+                 input_names, name):
+        self.params = params if params is not None else LanderParams()
+        if not isinstance(self.params, LanderParams):
+            raise ValueError(f"`params` must be a LanderParams, got {type(params).__name__}")
+        super().__init__(rhs, n_states=n_states, n_inputs=n_inputs, state_names=state_names,
+                         input_names=input_names, name=name)
+
+    # ------------------------------------------------------------------ state helpers
+    def check_state(self, x, name: str = "x0") -> np.ndarray:
+        """Validate one state: shape (n,), altitude >= 0, m_dry <= mass (kg), finite."""
+        x = as_array(x, name, ndim=1)
+        if x.shape != (self.n_states,):
+            raise ShapeError(f"`{name}` must have shape ({self.n_states},) "
+                             f"{list(self.state_names)}, found {x.shape}")
+        if x[self._h] < 0:
+            raise ValueError(f"`{name}`: the initial altitude must be >= 0 m (above ground), "
+                             f"got {x[self._h]!r}")
+        if x[-1] <= 0:
+            raise ValueError(f"`{name}`: the mass must be positive (kg), got {x[-1]!r}")
+        if x[-1] < self.params.m_dry:
+            raise ValueError(f"`{name}`: the mass {x[-1]!r} kg is below the dry mass "
+                             f"m_dry = {self.params.m_dry!r} kg")
+        return x
+
+    def velocity(self, x) -> np.ndarray:
+        """Velocity components of a state (m/s): ``x[vel]``, shape (d,) or (d, T)."""
+        return np.asarray(x)[list(self._vel)]
+
+    def altitude(self, x):
+        """Altitude of a state (m)."""
+        return np.asarray(x)[self._h]
+
+    def downrange(self, x) -> float:
+        """Downrange of one state (m); 0.0 for the vertical lander."""
+        return 0.0
+
+    def thrust_magnitude(self, u) -> np.ndarray:
+        """|T| (N) of inputs of shape (m,) or (m, T)."""
+        u = np.asarray(u, float)
+        return np.sqrt(np.sum(u * u, axis=0))
+
+    def specific_energy(self, x) -> np.ndarray:
+        """Mechanical energy per unit mass, J/kg: 1/2 |v|^2 + g R h / (R + h).
+
+        Its rate is (T . v - F_D |v|) / m: thrust power minus drag power, per unit mass.
+        Parameters: x (n,) or (n, T).
+        """
+        x = np.asarray(x, float)
+        v = self.velocity(x)
+        return 0.5 * np.sum(v * v, axis=0) + self.params.potential(self.altitude(x))
+
+    def saturate(self, u) -> np.ndarray:
+        """The thrust the engine gives for a command ``u`` (m,): its magnitude clipped to
+        [thrust_min, thrust_max] (the engine burns throughout; see subclasses)."""
+        raise NotImplementedError
+
+    def touchdown(self, x_prev, x_next) -> bool:
+        """True if the altitude reaches 0 on the step from ``x_prev`` to ``x_next``
+        (h_prev >= 0 >= h_next, not both 0): the touchdown event test for a custom loop."""
+        h0, h1 = float(np.asarray(x_prev)[self._h]), float(np.asarray(x_next)[self._h])
+        return h0 >= 0.0 >= h1 and (h0 > 0.0 or h1 < 0.0)
+
+    # ------------------------------------------------------------------ plant stepping
+    def advance(self, x, u, dt: float, *, saturate: bool = True):
+        """Apply the command ``u`` to the plant for one control period ``dt`` (s).
+
+        Handles the two events inside the period: if the mass reaches m_dry, the step is
+        split there and the rest of the period is flown with zero thrust; if the altitude
+        reaches 0, the crossing instant is found by root finding on the RK4 step length
+        (so the touchdown state is the RK4 solution at h = 0, not an extrapolation) and
+        the period ends there.
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+        u : array, shape (m,)
+            Commanded thrust, N.
+        dt : float
+            Control period, s.
+        saturate : bool
+            Clip the command with :meth:`saturate` (default). With False the command is
+            applied as given (still zero once the tank is empty).
+
+        Returns
+        -------
+        x_next : array, shape (n,)
+            State at the end of the period (or at touchdown).
+        tau : float
+            Time flown, s: ``dt``, or less if touchdown happened inside the period.
+        u_applied : array, shape (m,)
+            Thrust actually applied, averaged over the flown time (N).
+        event : str or None
+            ``"touchdown"``, ``"empty_tank"`` (the tank ran dry in this period) or None.
+        """
+        x = as_array(x, "x", ndim=1)
+        u = as_array(np.atleast_1d(u), "u", ndim=1)
+        dt = check_positive(dt, "dt")
+        if x.shape != (self.n_states,) or u.shape != (self.n_inputs,):
+            raise ShapeError(f"`x` must have shape ({self.n_states},) and `u` ({self.n_inputs},), "
+                             f"found {x.shape} and {u.shape}")
+        m_dry = self.params.m_dry
+        zero = np.zeros(self.n_inputs)
+        cmd = self.saturate(u) if saturate else u
+        if x[-1] <= m_dry:
+            cmd = zero
+
+        def rk(x0, uu, h):
+            return np.asarray(rk4_step(self._rhs, x0, uu, h), dtype=float).reshape(x0.shape)
+
+        # Segments of the period: (duration, thrust). The empty-tank instant splits it.
+        segments = [(dt, cmd)]
+        event = None
+        if np.any(cmd != 0.0):
+            x_end = rk(x, cmd, dt)
+            if x_end[-1] < m_dry:
+                s = brentq(lambda th: rk(x, cmd, th * dt)[-1] - m_dry, 0.0, 1.0, xtol=1e-13)
+                segments = [(s * dt, cmd), ((1.0 - s) * dt, zero)]
+                event = "empty_tank"
+        flown = 0.0
+        impulse = np.zeros(self.n_inputs)
+        for length, thrust in segments:
+            if length <= 0.0:
+                continue
+            x_new = rk(x, thrust, length)
+            if self.touchdown(x, x_new):
+                s = brentq(lambda th, xs=x, th_u=thrust, L=length, ih=self._h:
+                           rk(xs, th_u, th * L)[ih], 0.0, 1.0, xtol=1e-14)
+                x_td = rk(x, thrust, s * length)
+                x_td[self._h] = 0.0
+                flown += s * length
+                impulse += thrust * s * length
+                return x_td, flown, impulse / flown if flown > 0 else thrust, "touchdown"
+            x = x_new
+            if thrust is cmd and x[-1] < m_dry:  # guard round-off at the split
+                x[-1] = m_dry
+            flown += length
+            impulse += thrust * length
+        return x, flown, impulse / flown, event
+
+    def simulate_until_touchdown(self, x0, thrust, dt: float, *, t_max: float = 120.0,
+                                 saturate: bool = True, stop_on_empty_tank: bool = False,
+                                 target: float | None = None) -> LandingRun:
+        """Fly the plant from ``x0`` under a thrust policy until touchdown (or timeout).
+
+        Parameters
+        ----------
+        x0 : array, shape (n,)
+            Initial state (altitude >= 0, m_dry <= mass).
+        thrust : callable or array
+            Either a policy ``thrust(t, x) -> u`` (u of shape (m,), N) called once per
+            control period (zero-order hold), or a sequence of shape (m, T) applied period
+            by period (after its end the last column is held).
+        dt : float
+            Control period, s.
+        t_max : float
+            Stop with event ``"timeout"`` after this time, s.
+        saturate : bool
+            Clip commands to the engine's bounds (see :meth:`saturate`).
+        stop_on_empty_tank : bool
+            End the run with event ``"empty_tank"`` when the tank runs dry; by default the
+            vehicle falls on with zero thrust until touchdown and the run is flagged
+            ``empty_tank=True``.
+        target : float, optional
+            Downrange of the pad, m, stored in the run (default ``reference_target``).
+
+        Returns
+        -------
+        LandingRun
+        """
+        x = self.check_state(x0, "x0").copy()
+        dt = check_positive(dt, "dt")
+        t_max = check_positive(t_max, "t_max")
+        if callable(thrust):
+            policy = thrust
+        else:
+            U = as_array(thrust, "thrust", ndim=(1, 2))
+            if U.ndim == 1 and self.n_inputs == 1:
+                U = U[None, :]
+            if U.ndim != 2 or U.shape[0] != self.n_inputs or U.shape[1] < 1:
+                raise ShapeError(f"`thrust` must be callable or have shape ({self.n_inputs}, T), "
+                                 f"found {U.shape}")
+
+            def policy(t, x, _U=U):
+                return _U[:, min(int(round(t / dt)), _U.shape[1] - 1)]
+        ts, xs, us = [0.0], [x.copy()], []
+        t = 0.0
+        event = "timeout"
+        n_max = int(np.ceil(t_max / dt - 1e-9))
+        for _ in range(n_max):
+            cmd = np.atleast_1d(np.asarray(policy(t, x.copy()), dtype=float)).reshape(-1)
+            if cmd.shape != (self.n_inputs,) or not np.all(np.isfinite(cmd)):
+                raise ValueError(f"the thrust policy must return {self.n_inputs} finite "
+                                 f"value(s) (N), got {cmd!r} at t = {t:.3f} s")
+            x, tau, u_app, ev = self.advance(x, cmd, dt, saturate=saturate)
+            t += tau
+            ts.append(t)
+            xs.append(x.copy())
+            us.append(u_app)
+            if ev == "touchdown":
+                event = "touchdown"
+                break
+            if ev == "empty_tank" and stop_on_empty_tank:
+                event = "empty_tank"
+                break
+        return LandingRun.from_trajectory(self, np.array(ts), np.array(xs).T,
+                                          np.array(us).T.reshape(self.n_inputs, -1), event,
+                                          target=target)
+
+    def simulate_plan(self, plan, *, substeps: int = 20) -> np.ndarray:
+        """Fly a planned thrust profile open loop on this (nonlinear) model.
+
+        The thrust is interpolated linearly between the plan's nodes (first-order hold),
+        integrated by RK4 with ``substeps`` steps per plan interval; no saturation, no
+        events (used to check a plan). Returns X of shape (n, K+1) at the plan's times.
+        """
+        t = np.asarray(plan.t, float)
+        U = np.asarray(plan.thrust, float)
+        if U.shape[1] == t.size - 1:
+            U = np.concatenate([U, U[:, -1:]], axis=1)
+        x = np.asarray(plan.x[:, 0], float).copy()
+        X = [x.copy()]
+        for k in range(t.size - 1):
+            h = (t[k + 1] - t[k]) / substeps
+            for j in range(substeps):
+                # midpoint thrust of the sub-step (second-order for a linear profile)
+                s = (j + 0.5) / substeps
+                uu = (1 - s) * U[:, k] + s * U[:, k + 1]
+                x = np.asarray(rk4_step(self._rhs, x, uu, h), float).reshape(x.shape)
+            X.append(x.copy())
+        return np.array(X).T
+
+
+class VerticalLander(Lander):
+    """1-D vertical lander, thesis (3.13)-(3.15): state [h, v, m], input [T].
+
+    ``h`` altitude (m), ``v`` vertical velocity (m/s, positive up), ``m`` mass (kg);
+    ``T`` thrust (N, upward)::
+
+        h' = v,   v' = (T - 1/2 rho(h) v |v| S_ref C_D) / m - g(h),   m' = -T / (Isp g0)
+
+    Parameters
+    ----------
+    params : LanderParams, optional
+        Defaults to the REFERENCES.md s.4 vehicle.
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> one_d = ke.VerticalLander()
+    >>> x0 = one_d.reference_initial_state()          # h0 = 3000 m, v0 = -200 m/s, m0
+    >>> x0
+    array([ 3000.,  -200., 55000.])
+    >>> round(float(one_d.f(x0, np.array([0.0]))[1]), 3)   # free fall, slowed by drag, m/s^2
+    -9.141
+    """
+
+    kind = "vertical"
+    reference_target = 0.0
+    _h = 0
+    _vel = (1,)
+
+    def __init__(self, params: LanderParams | None = None):
+        super().__init__(params, self._rhs_vertical, 3, 1,
+                         ("h [m]", "v [m/s]", "m [kg]"), ("T [N]",), "VerticalLander")
+
+    def _rhs_vertical(self, x, u):
+        p = self.params
+        h, v, m = x[0], x[1], x[2]
+        T = u[0]
+        speed = ops.sqrt(v * v + _SPEED_EPS**2)
+        drag = 0.5 * p.density(h) * p.s_ref * p.c_d * speed * v  # F_D, signed with v
+        acc = (T - drag) / m - p.gravity(h)
+        T_abs = T * T / (ops.sqrt(T * T + _THRUST_EPS**2) + _THRUST_EPS)
+        return ops.vstack([v, acc, -p.alpha * T_abs])
+
+    def initial_state(self, altitude: float = 3000.0, velocity: float = -200.0,
+                      mass: float | None = None) -> np.ndarray:
+        """State [h, v, m] from altitude (m), vertical velocity (m/s, up positive) and mass
+        (kg, default m0)."""
+        m = self.params.m0 if mass is None else mass
+        return self.check_state(np.array([altitude, velocity, m], float), "initial state")
+
+    def reference_initial_state(self) -> np.ndarray:
+        """REFERENCES.md s.4 vertical case: h0 = 3000 m, v0 = -200 m/s, m = m0."""
+        return self.initial_state(3000.0, -200.0)
+
+    def saturate(self, u) -> np.ndarray:
+        """Thrust the engine gives for command u (1,): clip(u, thrust_min, thrust_max), N."""
+        p = self.params
+        return np.clip(np.asarray(u, float).reshape(1), p.thrust_min, p.thrust_max)
+
+
+class PlanarLander(Lander):
+    """Planar point-mass lander: the thesis's (3.19) with C_L = 0, in Cartesian coordinates.
+
+    State [x, h, v_x, v_h, m]: downrange (m), altitude (m), their velocities (m/s), mass
+    (kg). Input [T_x, T_h]: thrust vector (N)::
+
+        x' = v_x,  h' = v_h,
+        (v_x, v_h)' = (T - 1/2 rho(h) |v| v S_ref C_D) / m - (0, g(h)),
+        m' = -|T| / (Isp g0)
+
+    The module docstring derives this from the polar form (3.19): with
+    v_x = V cos(gamma), v_h = V sin(gamma) and the thrust vector
+    T = -F_T (cos(eps) e_V + sin(eps) e_n), the (V', gamma') rows of (3.19) are the
+    components of (v_x, v_h)' along e_V = (cos gamma, sin gamma) and
+    e_n = (-sin gamma, cos gamma), and gravity -g (sin gamma e_V + cos gamma e_n) = (0, -g).
+
+    Parameters
+    ----------
+    params : LanderParams, optional
+        Defaults to the REFERENCES.md s.4 vehicle.
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> lander = ke.PlanarLander()
+    >>> x0 = lander.reference_initial_state()   # 3 km, 280 m/s at -65 deg, toward +x
+    >>> x0.round(2)
+    array([    0.  ,  3000.  ,   118.33,  -253.77, 55000.  ])
+    >>> lander.reference_target                 # pad 1 km downrange
+    1000.0
+    """
+
+    kind = "planar"
+    reference_target = 1000.0
+    _h = 1
+    _vel = (2, 3)
+
+    def __init__(self, params: LanderParams | None = None):
+        super().__init__(params, self._rhs_planar, 5, 2,
+                         ("x [m]", "h [m]", "v_x [m/s]", "v_h [m/s]", "m [kg]"),
+                         ("T_x [N]", "T_h [N]"), "PlanarLander")
+
+    def _rhs_planar(self, x, u):
+        p = self.params
+        h, vx, vh, m = x[1], x[2], x[3], x[4]
+        speed = ops.sqrt(vx * vx + vh * vh + _SPEED_EPS**2)
+        k = 0.5 * p.density(h) * p.s_ref * p.c_d * speed / m  # drag accel = -k v
+        ax = u[0] / m - k * vx
+        ah = u[1] / m - k * vh - p.gravity(h)
+        T2 = u[0] * u[0] + u[1] * u[1]
+        T_abs = T2 / (ops.sqrt(T2 + _THRUST_EPS**2) + _THRUST_EPS)
+        return ops.vstack([vx, vh, ax, ah, -p.alpha * T_abs])
+
+    def initial_state(self, altitude: float = 3000.0, speed: float = 280.0,
+                      flight_path_angle_deg: float = -65.0, downrange: float = 0.0,
+                      mass: float | None = None) -> np.ndarray:
+        """State [x, h, v_x, v_h, m] from altitude h (m), speed V (m/s), flight-path angle
+        gamma (deg above the horizon; negative descends; the vehicle flies toward +x for
+        |gamma| < 90), downrange x (m) and mass (kg, default m0):
+        v_x = V cos(gamma), v_h = V sin(gamma).
+
+        Parameters may be arrays of equal length K (then the result is (5, K)).
+        """
+        h, V, gam, s = np.broadcast_arrays(*[np.asarray(a, float) for a in
+                                             (altitude, speed, flight_path_angle_deg, downrange)])
+        m = np.full(h.shape, self.params.m0 if mass is None else float(mass))
+        if np.any(np.asarray(V) < 0):
+            raise ValueError(f"`speed` must be >= 0 m/s, got {speed!r}")
+        g = np.deg2rad(gam)
+        X = np.stack([s, h, V * np.cos(g), V * np.sin(g), m])
+        if X.ndim == 1:
+            return self.check_state(X, "initial state")
+        for k in range(X.shape[1]):
+            self.check_state(X[:, k], f"initial state {k}")
+        return X
+
+    def reference_initial_state(self) -> np.ndarray:
+        """REFERENCES.md s.4: h0 = 3 km, downrange 0, V0 = 280 m/s at -65 deg, m = m0
+        (target: h = 0 at downrange :attr:`reference_target` = 1 km)."""
+        return self.initial_state(3000.0, 280.0, -65.0, 0.0)
+
+    def downrange(self, x) -> float:
+        return float(np.asarray(x)[0])
+
+    def saturate(self, u) -> np.ndarray:
+        """Thrust the engine gives for command u (2,): direction kept, magnitude clipped to
+        [thrust_min, thrust_max] N (a zero command gives thrust_min straight up)."""
+        p = self.params
+        u = np.asarray(u, float).reshape(2)
+        n = float(np.hypot(u[0], u[1]))
+        if n == 0.0:
+            return np.array([0.0, p.thrust_min])
+        return u * (np.clip(n, p.thrust_min, p.thrust_max) / n)
