@@ -21,7 +21,8 @@ one master into its student version, the way ``nbgrader generate_assignment`` wo
 Rules (each broken rule is a :class:`ReleaseError` naming the notebook, cell and line):
 markers are whole lines in their canonical form; regions are balanced and not nested;
 solution markers only in cells with nbgrader ``solution: true``; hidden-test markers only
-in cells with nbgrader ``grade: true``; and no non-trivial line of solution or hidden-test
+in cells with nbgrader ``grade: true``; every nbgrader cell has a unique ``grade_id`` and
+every grade cell its ``points`` (as nbgrader requires); and no non-trivial line of solution or hidden-test
 text may survive in the student notebook unless the master also has it outside any
 region (see :func:`trivial_line`).
 
@@ -330,6 +331,7 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
         cell.metadata.pop("scrolled", None)
         _lock(cell)
     student.metadata.pop("widgets", None)             # saved widget state
+    problems.extend(_metadata_problems(nb, name))
     problems.extend(_leaks(student, results, name))
     for i, cell in enumerate(student.cells):          # belt and braces
         for lineno, line in enumerate(cell.source.split("\n"), start=1):
@@ -340,6 +342,31 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
     if problems:
         raise ReleaseError(problems)
     return student
+
+
+def _metadata_problems(nb, name: str) -> list[Problem]:
+    """nbgrader's own requirements, so the master also works as nbgrader source."""
+    problems = []
+    seen: dict[str, int] = {}
+    for i, cell in enumerate(nb.cells):
+        meta = _nbgrader(cell)
+        if not any(meta.get(k, False) for k in ("solution", "grade", "locked", "task")):
+            continue
+        gid = meta.get("grade_id")
+        if not gid:
+            problems.append(Problem(name, i, 0, "nbgrader cell without a grade_id",
+                                    cell.get("id")))
+        elif gid in seen:
+            problems.append(Problem(name, i, 0, f"duplicate nbgrader grade_id {gid!r} (also "
+                                    f"cell {seen[gid]})", cell.get("id")))
+        else:
+            seen[gid] = i
+        if meta.get("grade", False):
+            points = meta.get("points")
+            if not isinstance(points, (int, float)) or isinstance(points, bool) or points < 0:
+                problems.append(Problem(name, i, 0, "nbgrader grade cell needs \"points\" >= 0, "
+                                        f"found {points!r}", cell.get("id")))
+    return problems
 
 
 def _leaks(student, results: list[_CellResult], name: str) -> list[Problem]:
@@ -574,10 +601,14 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
     for cell in sub_nb.cells:
         if cell.get("cell_type") == "code":
             cell.outputs, cell.execution_count = [], None
-    client = NotebookClient(sub_nb, km=_current_env_kernel_manager(), timeout=timeout,
-                            allow_errors=True,
+    km = _current_env_kernel_manager()
+    client = NotebookClient(sub_nb, km=km, timeout=timeout, allow_errors=True,
                             resources={"metadata": {"path": str(Path(submission).parent)}})
-    client.execute(env={**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")})
+    try:
+        client.execute(env={**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")})
+    finally:
+        if km.has_kernel:
+            km.shutdown_kernel(now=True)
     report = GradeReport(Path(submission))
     for gid, mcell in master_cells.items():
         possible = float(_nbgrader(mcell).get("points", 0) or 0)
@@ -587,8 +618,10 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
             continue
         errors = [o for o in cell.get("outputs", []) if o.get("output_type") == "error"]
         if errors:
-            e = errors[0]
-            report.rows.append((gid, 0.0, possible, f"{e.get('ename')}: {e.get('evalue')}"[:120]))
+            ename, evalue = errors[0].get("ename", "Error"), errors[0].get("evalue", "")
+            why = f"{ename}: {evalue}" if evalue else (
+                f"{ename} (a hidden test failed)" if ename == "AssertionError" else ename)
+            report.rows.append((gid, 0.0, possible, why[:160]))
         else:
             report.rows.append((gid, possible, possible, ""))
     if output is not None:
@@ -604,14 +637,13 @@ def _current_env_kernel_manager():
     """
     from ipykernel.kernelspec import RESOURCES, get_kernel_dict
     from jupyter_client.kernelspec import KernelSpec, KernelSpecManager
-    from jupyter_client.manager import AsyncKernelManager
+    from jupyter_client.manager import KernelManager
 
     class _ThisPython(KernelSpecManager):
         def get_kernel_spec(self, kernel_name):
             return KernelSpec(resource_dir=RESOURCES, **get_kernel_dict())
 
-    return AsyncKernelManager(kernel_name="koopedu-this-python",
-                              kernel_spec_manager=_ThisPython())
+    return KernelManager(kernel_name="koopedu-this-python", kernel_spec_manager=_ThisPython())
 
 
 # --------------------------------------------------------------------------- lab

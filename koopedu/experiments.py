@@ -198,8 +198,8 @@ class FreeRunErrors:
         return int(np.sum(~np.isfinite(self.rrmse)))
 
 
-def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = None
-                    ) -> FreeRunErrors:
+def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = None, *,
+                    X_true=None) -> FreeRunErrors:
     """Free-run a predictor and the true system from the same states under the same
     inputs, and measure the RMSE (3.1) per state and the rRMSE (3.2) per trajectory.
 
@@ -213,6 +213,10 @@ def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = 
     U : array, shape (m, K, T)
     dt : float, optional
         Sampling time, s; defaults to ``model.dt``.
+    X_true : array, shape (n, K, T+1), optional
+        The true trajectories ``system.simulate(x0s, U, dt)``, if already computed (to
+        compare several models on one test set without simulating it again); its first
+        column must equal ``x0s``.
 
     Returns
     -------
@@ -228,7 +232,15 @@ def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = 
     if x0s.shape[0] != model.n_states or U.shape[:2] != (model.n_inputs, x0s.shape[1]):
         raise ShapeError(f"`x0s` must be ({model.n_states}, K) and `U` ({model.n_inputs}, K, T); "
                          f"found {x0s.shape} and {U.shape}")
-    X_true = system.simulate(x0s, U, dt)
+    if X_true is None:
+        X_true = system.simulate(x0s, U, dt)
+    else:
+        X_true = as_array(X_true, "X_true", ndim=3)
+        want = (x0s.shape[0], x0s.shape[1], U.shape[2] + 1)
+        if X_true.shape != want:
+            raise ShapeError(f"`X_true` must have shape {want}, found {X_true.shape}")
+        if not np.allclose(X_true[:, :, 0], x0s):
+            raise ValueError("`X_true[:, :, 0]` must equal `x0s` (the same test set)")
     with np.errstate(over="ignore", invalid="ignore"):
         X_pred = model.simulate(x0s, U)
         err2 = (X_pred - X_true) ** 2                          # (n, K, T+1)

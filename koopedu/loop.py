@@ -20,6 +20,14 @@ often the controller's internal state is re-initialized from the plant:
 The thesis calls 3.6 "closed-loop"; in control terms only ``reinit_every=1`` is full
 state feedback. For nonlinear MPC the internal state is the predicted plant state, so the
 same modes apply to it.
+
+The thesis's references for the cart position are :func:`koopedu.signals.step_reference`
+(-0.3 m to +0.3 m at 2.5 s, Figure 3.12) and :func:`koopedu.signals.sine_reference`
+(Figure 3.14)::
+
+    ref = ke.signals.step_reference(1000, 0.01)                  # (1, 1000), 10 s
+    run = ke.closed_loop(ke.CartPendulum(), mpc, [0, 0, np.pi, 0], ref, 1000, 0.01)
+    run.rmse(), run.rrmse()                                     # Tables 3.6-3.9
 """
 
 from __future__ import annotations
@@ -209,8 +217,9 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
 
     Notes
     -----
-    ``NonlinearMPC(method="slsqp")`` needs seconds per step at Np = 100: run it for a few
-    steps only.
+    The controller is reset first (no warm start or fallback plan is carried over from a
+    previous run), so a run is reproducible. ``NonlinearMPC(method="slsqp")`` needs seconds
+    per step at Np = 100: run it for a few steps only.
     """
     _controller_parts(controller)
     n_steps = check_int(n_steps, "n_steps", minimum=1)
@@ -237,6 +246,8 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
         raise ValueError(f"`dt` = {dt:g} s differs from the controller's model dt = "
                          f"{model_dt:g} s")
 
+    if hasattr(controller, "reset"):
+        controller.reset()                     # no warm start or fallback plan from a previous run
     n, m = system.n_states, system.n_inputs
     X = np.empty((n, n_steps + 1))
     Uapp = np.empty((m, n_steps))

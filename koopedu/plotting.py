@@ -223,6 +223,9 @@ def plot_convergence(dts, errors, *, orders=(4,), title="convergence of the inte
     for p in orders:
         ax.loglog(dts, errors[-1] * (dts / dts[-1]) ** p, "--", color="0.5", lw=1,
                   label=rf"slope {p}: error $\propto \Delta t^{p}$")
+    ax.set_xticks(dts)
+    ax.set_xticklabels([f"{h:g}" for h in dts])
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
     ax.set_xlabel(r"step $\Delta t$ [s]")
     ax.set_ylabel("error at the final time")
     ax.set_title(title)

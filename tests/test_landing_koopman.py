@@ -107,6 +107,21 @@ def test_model_is_linear_in_the_right_places(planar_model, planar):
     assert err_h < 5.0 and err_v < 2.0, (err_h, err_v)
 
 
+def test_fuel_from_slack_matches_the_plant(vertical):
+    """Fuel from the slacks equals the plant's fuel when the thrust acceleration is held."""
+    p = vertical.params
+    rng = np.random.default_rng(5)
+    sigma = rng.uniform(8.0, 25.0, 20)
+    m, fuel_plant = p.m0, 0.0
+    for s_k in sigma:            # hold a = T/m exactly: integrate m' = -alpha m a analytically
+        m_next = m * np.exp(-p.alpha * s_k * 0.5)
+        fuel_plant += m - m_next
+        m = m_next
+    assert np.isclose(lk.fuel_from_slack(sigma, 0.5, p.m0, p.isp, p.g0), fuel_plant, rtol=1e-12)
+    with pytest.raises(ValueError, match="sigma"):
+        lk.fuel_from_slack(-sigma, 0.5, p.m0, p.isp)
+
+
 def test_horizon_schedule():
     assert lk.horizon_schedule(5, 7).tolist() == [5, 4, 3, 2, 1, 1, 1]
     assert lk.horizon_schedule(5, 3, shrink=False).tolist() == [5, 5, 5]
@@ -170,8 +185,11 @@ def test_nominal_planar_landing(planar_model, planar):
     assert rep.success
     assert 0.0 < rep.fuel_gap_pct <= 10.0, rep.fuel_gap_pct   # above the optimum, but close
     assert len(run.solve_times) == run.u.shape[1]
-    h = run.info["horizons"]
-    assert all(b <= a + ctrl.horizon_slack - 1 for a, b in zip(h, h[1:]))   # t_go shrinks
+    h = np.array(run.info["horizons"])
+    assert np.all(np.diff(h) <= 0)                                   # t_go never grows...
+    early = h[:-1] > ctrl.final_window
+    assert np.all(np.diff(h)[early] == -1)                           # ...and falls by dt
+    assert h[0] == run.info["np_initial"]
     # thrust within the engine's bounds at every step
     T = np.hypot(*run.u)
     assert T.min() >= planar.params.thrust_min - 1e-6 and T.max() <= planar.params.thrust_max + 1e-6

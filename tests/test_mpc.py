@@ -201,7 +201,7 @@ def test_cvxpy_and_direct_paths_agree(soft):
         us = [c.control_from(z0, ref) for c in ctrls]
         for c in ctrls:
             assert c.last.ok, c.last.status
-        for u, c in zip(us[1:], ctrls[1:]):
+        for u, c in zip(us[1:], ctrls[1:], strict=True):
             np.testing.assert_allclose(u, us[0], atol=1e-5, err_msg=repr(c))
 
 

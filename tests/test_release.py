@@ -171,6 +171,19 @@ def test_markers_need_nbgrader_metadata():
         release_notebook(notebook(hidden_in_solution))
 
 
+def test_nbgrader_metadata_required():
+    a, b = solution_cell(EXERCISE, grade_id="same"), check_cell("check()", grade_id="same")
+    with pytest.raises(ReleaseError, match="duplicate nbgrader grade_id 'same'"):
+        release_notebook(notebook(a, b))
+    c = check_cell("check()")
+    del c.metadata["nbgrader"]["points"]
+    with pytest.raises(ReleaseError, match="needs \"points\""):
+        release_notebook(notebook(c))
+    d = solution_cell(EXERCISE, grade_id="")
+    with pytest.raises(ReleaseError, match="without a grade_id"):
+        release_notebook(notebook(d))
+
+
 def test_error_names_notebook_cell_and_line():
     nb = notebook(new_code_cell("import math"), solution_cell("a = 1\n### BEGIN SOLUTION\nb = 2"))
     with pytest.raises(ReleaseError) as err:
@@ -180,7 +193,8 @@ def test_error_names_notebook_cell_and_line():
 
 
 def test_all_problems_reported_at_once():
-    nb = notebook(solution_cell("### END SOLUTION"), solution_cell("### BEGIN SOLUTION"))
+    nb = notebook(solution_cell("### END SOLUTION", grade_id="a"),
+                  solution_cell("### BEGIN SOLUTION", grade_id="b"))
     with pytest.raises(ReleaseError) as err:
         release_notebook(nb)
     assert len(err.value.problems) == 2
@@ -252,7 +266,7 @@ def test_release_folder_is_deterministic(tmp_path):
     assert [p.name for p in report.notebooks] == ["00_hello.ipynb", "01_world.ipynb"]
     assert report.missing == report.notebooks
     first = {p.name: p.read_bytes() for p in dest.iterdir()}
-    again = release(tmp_path / "solutions", tmp_path / "again")
+    release(tmp_path / "solutions", tmp_path / "again")
     assert {p.name: p.read_bytes() for p in (tmp_path / "again").iterdir()} == first
     assert not release(tmp_path / "solutions", dest).drift   # nothing to rewrite
     # the file on disk is exactly nbformat.write's text
@@ -372,3 +386,14 @@ def test_grade_runs_hidden_tests(tmp_path, capsys):
 
 def copy_nb(nb):
     return nbformat.reads(nbformat.writes(nb), as_version=4)
+
+
+# --------------------------------------------------------------------------- lab
+
+
+def test_lab_finds_the_notebooks_or_says_why(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["lab", "--dir", str(tmp_path / "nope")]) == 2
+    assert "`--dir`" in capsys.readouterr().err
+    write_masters(tmp_path / "notebooks")
+    assert course._find_notebooks(None) == tmp_path / "notebooks"

@@ -16,3 +16,4 @@ from . import unit00  # noqa: E402
 from . import unit01  # noqa: E402
 from . import unit02  # noqa: E402
 from . import unit03  # noqa: E402
+from . import unit07  # noqa: E402

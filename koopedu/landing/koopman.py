@@ -76,6 +76,7 @@ __all__ = [
     "landing_data",
     "fit_landing_model",
     "horizon_schedule",
+    "fuel_from_slack",
     "KoopmanLandingMPC",
     "land",
     "CampaignResult",
@@ -137,8 +138,9 @@ class LanderLift(Lift):
     - ``1``: the constant that carries gravity (an affine term in v');
     - ``q v`` (d entries, m/s^2): the drag acceleration vector (3.8) divided by m, the
       only nonlinear term of v' (``v' = a - q v - g``);
-    - ``q |v|^2`` (m^2/s^3 scale / |v|): its magnitude times |v|, which closes the
-      evolution of ``q v`` better (its derivative involves |v|^2 terms);
+    - ``q |v|^2`` (m^2/s^3): the drag acceleration's magnitude times |v| (the rate at
+      which drag removes kinetic energy per unit mass), which helps close the evolution
+      of ``q v``;
     - ``exp(-beta h)``: the density ratio rho(h) / rho0.
 
     N = 2d + 1 + d + 3 lifted states (10 for the planar lander, 7 for the vertical one).
@@ -167,8 +169,7 @@ class LanderLift(Lift):
         zeta = X[2 * d]
         speed = np.sqrt(np.sum(v * v, axis=0))
         q = self.k_drag * np.exp(-self.beta * h - zeta) * speed
-        return np.vstack([np.ones_like(h), q * v, q * speed ** 2 / 100.0,
-                          np.exp(-self.beta * h)])
+        return np.vstack([np.ones_like(h), q * v, q * speed ** 2, np.exp(-self.beta * h)])
 
     def names(self) -> list[str]:
         """Labels of the lifted coordinates."""
@@ -176,7 +177,7 @@ class LanderLift(Lift):
         v = ["v"] if self.d == 1 else ["v_x", "v_h"]
         qv = ["q v"] if self.d == 1 else ["q v_x", "q v_h"]
         head = r + v + ["ln m"] if self.include_state else []
-        return head + ["1"] + qv + ["q |v|^2/100", "exp(-beta h)"]
+        return head + ["1"] + qv + ["q |v|^2", "exp(-beta h)"]
 
     def __repr__(self):
         return f"LanderLift(d={self.d}, N={self.n_lift})"
@@ -277,7 +278,7 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
 
 
 def fit_landing_model(lander, *, dt: float = 0.5, n_traj: int = 400, n_steps: int = 12,
-                      seed=0, ridge: float = 1e-10) -> KoopmanPredictor:
+                      seed=0, ridge: float = 1e-8) -> KoopmanPredictor:
     """Data (:func:`landing_data`) + lift (:class:`LanderLift`) + EDMD (2.37) in one call.
 
     Returns
@@ -311,6 +312,33 @@ def horizon_schedule(n_start: int, n_steps: int, *, shrink: bool = True,
     if not shrink:
         return np.full(n_steps, max(n_start, n_min), dtype=int)
     return np.maximum(n_start - k, n_min).astype(int)
+
+
+def fuel_from_slack(sigma, dt: float, m0: float, isp: float, g0: float = 9.81) -> float:
+    """Fuel (kg) burned by a thrust-acceleration profile with |a_k| = sigma_k (m/s^2).
+
+    With zeta = ln m, zeta' = -|a| / (Isp g0), so zeta_f = zeta_0 - dt sum(sigma) / (Isp g0)
+    is *linear* in the slacks, and the fuel is m0 - m_f = m0 (1 - exp(-dt sum(sigma) / (Isp g0))),
+    a monotone function of the linear cost dt sum(sigma) the controller minimizes.
+
+    Parameters
+    ----------
+    sigma : array, shape (T,)
+        |a_k| = |T_k| / m_k on each period, m/s^2 (>= 0).
+    dt : float
+        Period, s.
+    m0 : float
+        Initial mass, kg.
+    isp, g0 : float
+        Specific impulse (s) and the standard gravity that defines it (m/s^2).
+    """
+    sigma = as_array(sigma, "sigma", ndim=1)
+    if np.any(sigma < 0):
+        raise ValueError("`sigma` must be >= 0 (it bounds |a|)")
+    dt = check_positive(dt, "dt")
+    m0 = check_positive(m0, "m0")
+    c = check_positive(isp, "isp") * check_positive(g0, "g0")
+    return float(m0 * (1.0 - np.exp(-dt * np.sum(sigma) / c)))
 
 
 # --------------------------------------------------------------------------- controller
@@ -374,7 +402,8 @@ class KoopmanLandingMPC:
                  bias_gain: float = 0.5, terminal_weight=(10.0, 10.0),
                  touchdown_speed: float = 0.5, horizon_range=(4.0, 40.0),
                  form: str = "sparse", reserve_in_search: bool = True,
-                 horizon_slack: int = 1):
+                 horizon_slack: int = 0, reserve_penalty: float = 2.0,
+                 smoothing: float = 0.01, final_window: int = 4, max_extensions: int = 4):
         if not isinstance(model, KoopmanPredictor):
             raise ValueError(f"`model` must be a KoopmanPredictor (see fit_landing_model), got "
                              f"{type(model).__name__}")
@@ -418,6 +447,10 @@ class KoopmanLandingMPC:
         self.form = form
         self.reserve_in_search = bool(reserve_in_search)
         self.horizon_slack = check_int(horizon_slack, "horizon_slack", minimum=0)
+        self.reserve_penalty = check_nonnegative(reserve_penalty, "reserve_penalty")
+        self.smoothing = check_nonnegative(smoothing, "smoothing")
+        self.final_window = check_int(final_window, "final_window", minimum=0)
+        self.max_extensions = check_int(max_extensions, "max_extensions", minimum=0)
         self.N = model.n_lift
         self.m = model.n_inputs
         self._n_max = int(np.ceil(self.horizon_range[1] / self.dt)) + 1
@@ -447,6 +480,7 @@ class KoopmanLandingMPC:
         self._prev = None
         self.plan: _Plan | None = None
         self.Np = None
+        self._extensions = 0
         self.solve_times, self.step_times, self.horizons, self.statuses = [], [], [], []
 
     @property
@@ -465,13 +499,44 @@ class KoopmanLandingMPC:
         return np.concatenate([np.full(d, self.terminal_weight[0]),
                                np.full(d, self.terminal_weight[1])])
 
+    def _reserve_now(self) -> float:
+        return self.reserve if self._reserve_on else 0.0
+
     def _bounds(self, Np, zeta_nom):
         p = self.lander.params
-        reserve = self.reserve if self._reserve_on else 0.0
+        reserve = self._reserve_now()
         scale = np.full(Np, 1.0 - reserve)
         scale[0] = 1.0
         e = np.exp(-zeta_nom[:Np])
         return p.thrust_max * e * scale, p.thrust_min * e          # c2, c1
+
+    def _smoothing_matrix(self, Np, n_var, q):
+        """(smoothing dt / 2) sum_k |a_k - a_{k-1}|^2 as P (n_var, n_var); a_{-1} is the
+        last applied thrust acceleration (its linear term is added to q in place)."""
+        w = self.smoothing * self.dt
+        m, d = self.m, self.d
+        if w == 0.0:
+            return sparse.csc_matrix((n_var, n_var))
+        rows, cols, vals = [], [], []
+        for k in range(Np):
+            for i in range(d):
+                c = k * m + i
+                rows.append(c)
+                cols.append(c)
+                vals.append(w * ((k > 0) + (k < Np - 1)))
+                if k > 0:
+                    rows += [c, c - m]
+                    cols += [c - m, c]
+                    vals += [-w, -w]
+        # the k = 0 term |a_0 - a_prev|^2 (only when a previous move exists)
+        if self._prev is not None:
+            a_prev = self._prev[1][:d]
+            for i in range(d):
+                rows.append(i)
+                cols.append(i)
+                vals.append(w)
+                q[i] -= w * a_prev[i]
+        return sparse.csc_matrix((vals, (rows, cols)), shape=(n_var, n_var))
 
     def _disturbance_path(self, Np):
         """w_k = sum_{j<k} A^(k-1-j) d_hat, k = 0..Np: the bias's effect on z_k."""
@@ -539,15 +604,24 @@ class KoopmanLandingMPC:
         A, B = self.model.A, self.model.B
         psi0 = self.model.lift(xi)
         nU = Np * m
-        n_var = nU + Np * N                      # [u_0..u_{Np-1}, z_1..z_Np]
+        n_var = nU + Np * N + 2 * d + 1          # [u_0..u_{Np-1}, z_1..z_Np, e, s]
         iu = np.arange(Np) * m                   # first column of u_k
         iz = nU + np.arange(Np) * N              # first column of z_{k+1}
         # Predictor as equalities (2.39): z_{k+1} - A z_k - B u_k = d_hat.
         Aeq = sparse.hstack([-sparse.kron(sparse.identity(Np), sparse.csr_matrix(B)),
                              sparse.identity(Np * N)
-                             - sparse.kron(sparse.eye(Np, k=-1), sparse.csr_matrix(A))])
+                             - sparse.kron(sparse.eye(Np, k=-1), sparse.csr_matrix(A)),
+                             sparse.csr_matrix((Np * N, 2 * d + 1))])
         beq = np.tile(self.bias, Np)
         beq[:N] += A @ psi0
+        # Terminal error e = C z_Np - xi_target as variables (keeps the cost well scaled).
+        ie = nU + Np * N
+        Aterm = sparse.csr_matrix((np.r_[np.ones(2 * d), -np.ones(2 * d)],
+                                   (np.r_[np.arange(2 * d), np.arange(2 * d)],
+                                    np.r_[ie + np.arange(2 * d), iz[-1] + np.arange(2 * d)])),
+                                  shape=(2 * d, n_var))
+        Aeq = sparse.vstack([Aeq, Aterm])
+        beq = np.concatenate([beq, -self.xi_target])
         # Linear inequalities, s = b - A x >= 0.
         c2, c1 = self._bounds(Np, zeta_nom)
         zi, hi = 2 * d, d - 1
@@ -592,24 +666,29 @@ class KoopmanLandingMPC:
                 vals.append(-1.0)
                 b.append(0.0)
                 r += 1
+        # The first move's use of the reserve, s >= sigma_0 - (1 - r) T_max / m, s >= 0.
+        rows += [r, r, r + 1]
+        cols += [iu[0] + d, n_var - 1, n_var - 1]
+        vals += [1.0, -1.0, -1.0]
+        b += [(1.0 - self._reserve_now()) * c2[0], 0.0]
+        r += 2
         Ain = sparse.csc_matrix((vals, (rows, cols)), shape=(r, n_var))
         Asoc, soc = self._cones_soc(Np, iu + d, iu[:, None] + np.arange(d)[None, :], n_var)
         Acon = sparse.vstack([Aeq, Ain, Asoc]).tocsc()
         bcon = np.concatenate([beq, np.asarray(b), np.zeros(Np * m)])
-        cones = [self._clarabel.ZeroConeT(Np * N), self._clarabel.NonnegativeConeT(r)] + soc
-        # Cost: dt sum sigma + 1/2 (C z_Np - target)^T W (C z_Np - target).
-        w = self._weights()
-        tgt = self.xi_target
+        cones = [self._clarabel.ZeroConeT(Np * N + 2 * d),
+                 self._clarabel.NonnegativeConeT(r)] + soc
+        # Cost: dt sum sigma + 1/2 e^T W e.
         q = np.zeros(n_var)
         q[iu + d] = self.dt
-        diag = np.full(n_var, 1e-9)
-        sl = slice(iz[-1], iz[-1] + 2 * d)
-        diag[sl] = w
-        q[sl] = -w * tgt
-        x, obj, status = self._run_solver(sparse.diags(diag).tocsc(), q, Acon, bcon, cones)
+        q[-1] = self.reserve_penalty * self.dt
+        diag = np.zeros(n_var)
+        diag[ie:ie + 2 * d] = self._weights()
+        P = sparse.diags(diag) + self._smoothing_matrix(Np, n_var, q)
+        x, obj, status = self._run_solver(sparse.triu(P).tocsc(), q, Acon, bcon, cones)
         U = x[:nU].reshape(Np, m)
-        Z = np.vstack([psi0, x[nU:].reshape(Np, N)])
-        return _Plan(U, Z, obj + 0.5 * float(tgt @ (w * tgt)), status)
+        Z = np.vstack([psi0, x[nU:ie].reshape(Np, N)])
+        return _Plan(U, Z, obj, status)
 
     def _solve_dense(self, xi, Np, zeta_nom) -> _Plan:
         N, m, d = self.N, self.m, self.d
@@ -623,12 +702,16 @@ class KoopmanLandingMPC:
         Bk = Bbar.reshape(Np + 1, N, Np * m)      # z_k = free_k + Bk[k] U
         nU = Np * m
         isig = np.arange(Np) * m + d
-        w = self._weights()
+        n_var = nU + 2 * d + 1                    # [U, e, s], e = C z_Np - xi_target
         S = Bk[Np, :2 * d]
         s0 = free[Np, :2 * d] - self.xi_target
-        P = S.T @ (w[:, None] * S) + 1e-9 * np.eye(nU)
-        q = S.T @ (w * s0)
-        q[isig] += self.dt
+        q = np.zeros(n_var)
+        q[isig] = self.dt
+        q[-1] = self.reserve_penalty * self.dt
+        P = (sparse.diags(np.r_[np.zeros(nU), self._weights(), 0.0])        # 1/2 e^T W e
+             + self._smoothing_matrix(Np, n_var, q))
+        P = sparse.triu(P).tocsc()
+        Aeq = np.hstack([-S, np.eye(2 * d), np.zeros((2 * d, 1))])     # e - S U = s0
         c2, c1 = self._bounds(Np, zeta_nom)
         Zk, zk0 = Bk[:Np, 2 * d], free[:Np, 2 * d]
         E = np.zeros((Np, nU))
@@ -642,15 +725,22 @@ class KoopmanLandingMPC:
             Ea[np.arange(Np), np.arange(Np) * m] = -1.0
             blocks.append((Ea, np.zeros(Np)))
         Ain = np.vstack([blk[0] for blk in blocks])
-        bin_ = np.concatenate([blk[1] for blk in blocks])
+        Ain = np.hstack([Ain, np.zeros((Ain.shape[0], 2 * d + 1))])
+        Ares = np.zeros((2, n_var))              # s >= sigma_0 - (1 - r) T_max / m, s >= 0
+        Ares[0, isig[0]], Ares[0, -1], Ares[1, -1] = 1.0, -1.0, -1.0
+        Ain = np.vstack([Ain, Ares])
+        bin_ = np.concatenate([blk[1] for blk in blocks]
+                              + [[(1.0 - self._reserve_now()) * c2[0], 0.0]])
         iu = np.arange(Np) * m
-        Asoc, soc = self._cones_soc(Np, isig, iu[:, None] + np.arange(d)[None, :], nU)
-        Acon = sparse.vstack([sparse.csc_matrix(Ain), Asoc]).tocsc()
-        bcon = np.concatenate([bin_, np.zeros(Np * m)])
-        cones = [self._clarabel.NonnegativeConeT(Ain.shape[0])] + soc
-        x, obj, status = self._run_solver(sparse.csc_matrix(np.triu(P)), q, Acon, bcon, cones)
-        Z = free + np.einsum("kij,j->ki", Bk, x)
-        return _Plan(x.reshape(Np, m), Z, obj + 0.5 * float(s0 @ (w * s0)), status)
+        Asoc, soc = self._cones_soc(Np, isig, iu[:, None] + np.arange(d)[None, :], n_var)
+        Acon = sparse.vstack([sparse.csc_matrix(Aeq), sparse.csc_matrix(Ain), Asoc]).tocsc()
+        bcon = np.concatenate([s0, bin_, np.zeros(Np * m)])
+        cones = [self._clarabel.ZeroConeT(2 * d),
+                 self._clarabel.NonnegativeConeT(Ain.shape[0])] + soc
+        x, obj, status = self._run_solver(P, q, Acon, bcon, cones)
+        U = x[:nU]
+        Z = free + np.einsum("kij,j->ki", Bk, U)
+        return _Plan(U.reshape(Np, m), Z, obj, status)
 
     # ------------------------------------------------------------------ time to go
     def _solve_twice(self, xi, Np):
@@ -756,10 +846,15 @@ class KoopmanLandingMPC:
             self.bias = self.bias + self.bias_gain * (e - self.bias)
         candidates = [self.Np]
         if self.shrink_horizon:
-            candidates += [self.Np + j for j in range(1, self.horizon_slack + 1)]
+            slack = self.horizon_slack
+            if self.Np <= self.final_window and self._extensions < self.max_extensions:
+                slack = max(slack, 1)       # final phase: t_f may move one period later
+            candidates += [self.Np + j for j in range(1, slack + 1)]
         plans = [self._plan_from(xi, n) for n in candidates]
         plan = min(plans, key=lambda pl: pl.cost if _solved(pl) else np.inf)
         Np = plan.U.shape[0]
+        if Np > candidates[0]:
+            self._extensions += 1
         self.plan = plan
         self.statuses.append(plan.status)
         self.horizons.append(Np)

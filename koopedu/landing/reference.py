@@ -244,8 +244,9 @@ def _solve_fixed_tf(lander, x0, target, t_f, N, a_ext, *, glide_slope_deg, final
     if d == 2:
         rf[0] = target
     P["rf"].value = rf
-    P["vf_lo"].value = np.zeros(d)
-    P["vf_lo"].value[-1] = -final_speed
+    vf_lo = np.zeros(d)
+    vf_lo[-1] = -final_speed  # only a vertical touchdown speed is allowed
+    P["vf_lo"].value = vf_lo
     P["vf_hi"].value = np.zeros(d)
     if glide_slope_deg is not None:
         P["tan_gs"].value = np.tan(np.deg2rad(glide_slope_deg))
@@ -314,7 +315,8 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
         Search t_f in this interval (s) by golden section only, skipping the coarse grid:
         the fast option when a good bracket is known (e.g. from a neighbouring solve).
         Default: a coarse grid of ``n_grid`` points over [stopping time at full thrust,
-        burn time of the whole tank at lowest thrust].
+        burn time of the whole tank at lowest thrust], refined twice (halved spacing) if
+        no point of it is feasible.
     n_nodes : int
         Number of intervals N (N + 1 nodes). 60 gives about 0.1 % of the N = 400 fuel.
     n_grid : int
@@ -411,14 +413,21 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
             t_lo = max(0.5, 0.9 * np.linalg.norm(v0) / a_max)
             t_hi = (m0 - p.m_dry) / (p.alpha * max(p.thrust_min, 1e-3 * p.thrust_max))
             t_hi = max(t_hi, 2.0 * t_lo)
-            grid = np.linspace(t_lo, t_hi, n_grid)
-            fuels = np.array([evaluate(tf) for tf in grid])
-            if not np.any(np.isfinite(fuels)):
+            # coarse grid; if no point is feasible the window may be narrow: halve the
+            # spacing (twice) before giving up
+            n_pts = n_grid
+            for _ in range(3):
+                grid = np.linspace(t_lo, t_hi, n_pts)
+                fuels = np.array([evaluate(tf) for tf in grid])
+                if np.any(np.isfinite(fuels)):
+                    break
+                n_pts = 2 * n_pts - 1
+            else:
                 raise ValueError(f"no feasible landing found for t_f in [{t_lo:.2f}, "
-                                 f"{t_hi:.2f}] s from x0 = {x0.tolist()}: the vehicle cannot "
-                                 "stop in time (or the tank is too small)")
+                                 f"{t_hi:.2f}] s ({n_pts} points) from x0 = {x0.tolist()}: "
+                                 "the vehicle cannot stop in time, or the tank is too small")
             i = int(np.argmin(fuels))
-            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, n_grid - 1)]
+            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
         else:
             lo, hi = (check_positive(b, "t_f_bracket") for b in t_f_bracket)
             if lo >= hi:

@@ -178,7 +178,14 @@ class _LinearMPC:
 
     # ------------------------------------------------------------ helpers
     def _predict_outputs(self, z0, U) -> np.ndarray:
-        """y_0 ... y_Np under U (m, Np), by simulating the predictor, shape (p, Np+1)."""
+        """y_0 ... y_Np under U (m, Np), shape (p, Np+1).
+
+        The dense form uses its stacked output maps, Y = Ay z_0 + By U (O(Np N) work); the
+        sparse form simulates the predictor.
+        """
+        if getattr(self, "_Ay", None) is not None:
+            Yv = self._Ay @ z0 + self._By @ U.T.reshape(-1)
+            return Yv.reshape(self.Np + 1, self.p).T
         Y = np.empty((self.p, self.Np + 1))
         z = z0
         Y[:, 0] = self.Cy @ z
@@ -255,8 +262,9 @@ class KoopmanMPC(_LinearMPC):
         slightly violated with large Q).
     path : {"direct", "cvxpy"}
         ``"direct"`` (default) hands the precomputed QP straight to ``solver``;
-        ``"cvxpy"`` solves the same QP as a compiled CVXPY problem with parameters (DPP)
-        z_0 and r, warm-started.
+        ``"cvxpy"`` solves the same QP as a CVXPY problem compiled once (DPP), whose
+        parameters are the linear term h = G^T z_0 + D r and the free output response,
+        warm-started.
     solver : str, optional
         For ``path="direct"``: ``"daqp"`` (default, dual active set, exact) or ``"osqp"``.
         For ``path="cvxpy"``: any installed CVXPY QP solver name (default ``"OSQP"``).
@@ -276,6 +284,16 @@ class KoopmanMPC(_LinearMPC):
         :func:`koopedu.mpc.condense.constraint_matrices`).
     last : MPCSolution
         The record of the latest solve.
+
+    Notes
+    -----
+    The controller's internal state is the lifted state z. ``control(x, y_ref)`` lifts the
+    measurement (Algorithm 1); ``control_from(z, y_ref)`` solves from any z, and
+    ``predict_state(z, u)`` = A z + B u propagates it, which is how
+    :func:`koopedu.closed_loop` runs the thesis's open-loop (3.5) and periodically
+    re-initialized (3.6) modes. Online work per step: the lift, h = G^T z_0 + D r and the
+    free output response (matrix-vector products), one warm-started QP solve of m Np
+    variables (plus one slack per bounded output), independent of N.
 
     Examples
     --------
@@ -325,6 +343,7 @@ class KoopmanMPC(_LinearMPC):
             y_min=None if np.all(np.isinf(self.y_min)) else self.y_min,
             y_max=None if np.all(np.isinf(self.y_max)) else self.y_max)
         self._Gt = np.ascontiguousarray(self.G.T)                             # (m Np, N)
+        self._Ay, self._By = output_prediction_matrices(self.Abar, self.Bbar, self.Cy, Np)
         # Output-constraint maps for i = 1..Np: y_c = Ayc z_0 + Byc U, two-sided bounds.
         if q:
             Ayc, Byc = output_prediction_matrices(self.Abar, self.Bbar, self.Cc, Np)
@@ -461,9 +480,14 @@ class KoopmanMPC(_LinearMPC):
 
         nU, Np, q = self.m * self.Np, self.Np, self.n_con
         U = cp.Variable(nU, name="U")
-        z0 = cp.Parameter(self.N, name="z0")
-        r = cp.Parameter((Np + 1) * self.p, name="r")
-        cost = cp.quad_form(U, cp.psd_wrap(self.H)) + (self._Gt @ z0 + self.D @ r) @ U  # (2.42)
+        # Parameters: the linear term h = G^T z_0 + D r of (2.42) and the free response
+        # Ayc z_0 of the constrained outputs, both computed online from z_0 and r by one
+        # matrix-vector product each. (Making z_0 and r the parameters gives the same
+        # problem, but CVXPY then multiplies a dense parameter tensor at every solve,
+        # several times slower.)
+        h = cp.Parameter(nU, name="h")
+        y_free = cp.Parameter(q * Np, name="y_free") if q else None
+        cost = cp.quad_form(U, cp.psd_wrap(self.H)) + h @ U                   # (2.42)
         cons = []
         lo_idx = np.flatnonzero(np.isfinite(self._umin_t))
         hi_idx = np.flatnonzero(np.isfinite(self._umax_t))
@@ -473,7 +497,7 @@ class KoopmanMPC(_LinearMPC):
             cons.append(U[hi_idx] <= self._umax_t[hi_idx])
         s = None
         if q:
-            yc = self._Byc @ U + self._Ayc @ z0
+            yc = self._Byc @ U + y_free
             if self.n_slack:
                 s = cp.Variable(q, nonneg=True, name="s")
                 cost = cost + self.soft_weight * cp.sum_squares(s) + self.soft_linear * cp.sum(s)
@@ -488,7 +512,7 @@ class KoopmanMPC(_LinearMPC):
             if ymin_idx.size:
                 cons.append(yc[ymin_idx] >= self._ymin_t[ymin_idx] - (
                     margin[ymin_idx] if self.n_slack else 0))
-        self._cp = dict(U=U, s=s, z0=z0, r=r, problem=cp.Problem(cp.Minimize(cost), cons))
+        self._cp = dict(U=U, s=s, h=h, y_free=y_free, problem=cp.Problem(cp.Minimize(cost), cons))
         if not self._cp["problem"].is_dpp():  # pragma: no cover - guards a refactoring slip
             raise RuntimeError("the CVXPY problem is not DPP")
         opts = dict(CVXPY_OSQP_DEFAULTS) if self.solver == "OSQP" else {}
@@ -498,8 +522,9 @@ class KoopmanMPC(_LinearMPC):
     def _solve_cvxpy(self, z0, r):
         import cvxpy as cp
 
-        self._cp["z0"].value = z0
-        self._cp["r"].value = r
+        self._cp["h"].value = self._Gt @ z0 + self.D @ r
+        if self._cp["y_free"] is not None:
+            self._cp["y_free"].value = self._Ayc @ z0
         prob = self._cp["problem"]
         try:
             prob.solve(solver=self.solver, warm_start=True, **self._cp_opts)

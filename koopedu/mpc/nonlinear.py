@@ -324,6 +324,8 @@ class NonlinearMPC:
         self._warm = {"w": w, "lam_x": np.asarray(res["lam_x"], float).reshape(-1),
                       "lam_g": np.asarray(res["lam_g"], float).reshape(-1)}
         U = w[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
+        # IPOPT may relax bounds by ~1e-8 (bound_push); the applied input never leaves them
+        U = np.clip(U, self.u_min[:, None], self.u_max[:, None])
         S = w[n * (Np + 1) + m * Np:]
         return U, S, status, True, iters
 
@@ -364,7 +366,7 @@ class NonlinearMPC:
         U0 = np.clip(U0, self.u_min[:, None], self.u_max[:, None])
         v0 = np.concatenate([U0.T.reshape(-1), np.zeros(ns)])
         bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi)
-                  for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np))]
+                  for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np), strict=True)]
         bounds += [(0.0, None)] * ns
         cons = []
         if self.n_con:

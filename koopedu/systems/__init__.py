@@ -3,9 +3,10 @@
 from . import ops
 from .base import ControlSystem, rk4_step
 from .cartpendulum import CartPendulum, PendulumParams
-from .lander import LanderParams, LandingRun, PlanarLander, VerticalLander  # noqa: F401
+from .lander import LanderParams, LandingRun, PlanarLander, VerticalLander
 from .slowmanifold import SlowManifold
 from .vanderpol import VanDerPol
 
 __all__ = ["ops", "ControlSystem", "rk4_step", "CartPendulum", "PendulumParams",
-           "SlowManifold", "VanDerPol"]
+           "SlowManifold", "VanDerPol", "LanderParams", "LandingRun", "PlanarLander",
+           "VerticalLander"]

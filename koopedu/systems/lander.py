@@ -290,8 +290,12 @@ class LandingRun:
 class Lander(ControlSystem):
     """Common machinery of the two landers (do not instantiate; use a subclass).
 
-    Subclasses define ``kind``, the index of altitude, velocity and mass in the state, and
-    the right-hand side.
+    The inherited :meth:`step` and :meth:`simulate` are the raw model (RK4, no saturation,
+    no events: the mass may go below m_dry and the altitude below 0), which is what data
+    collection for a Koopman model wants. The plant, with the engine's limits and the
+    events, is :meth:`advance` (one control period) and :meth:`simulate_until_touchdown`.
+    Subclasses define ``kind``, the index of altitude and velocity in the state, and the
+    right-hand side.
     """
 
     kind = ""

@@ -1,0 +1,261 @@
+"""Tests of koopedu.experiments (the thesis's cart-pendulum experiment, 3.2-3.3), of the
+unit-03 exercise checks and of the unit-03 figures."""
+
+from __future__ import annotations
+
+import warnings
+
+import matplotlib
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu import experiments as kx
+from koopedu.systems import ops
+
+matplotlib.use("Agg")
+
+
+@pytest.fixture(scope="module")
+def small_data():
+    return kx.pendulum_data(n_traj=4, n_steps=200, seed=5)
+
+
+# --------------------------------------------------------------------------- data (3.3)
+def test_pendulum_data_recipe(small_data):
+    d = small_data
+    assert d.X.shape == (4, 800) and d.Y.shape == (4, 800) and d.U.shape == (1, 800)
+    assert (d.n_traj, d.n_steps, d.dt) == (4, 200, 0.01)
+    traj = d.trajectories()
+    np.testing.assert_array_equal(traj[:, :, 0], np.repeat(kx.HANGING[:, None], 4, axis=1))
+    # each Y column is the RK4 successor of its X column under its input (2.30)
+    pend = ke.CartPendulum()
+    j = np.array([0, 17, 399, 799])
+    np.testing.assert_allclose(pend.step(d.X[:, j], d.U[:, j], 0.01), d.Y[:, j], atol=1e-12)
+    # inputs are one sinusoid per trajectory with amplitude in (0.1, 1) (3.3)
+    U = d.U.reshape(4, 200)
+    assert np.all(np.abs(U) < 1.0)
+    assert np.all(np.abs(U).max(axis=1) > 0.05)
+    np.testing.assert_array_equal(U, ke.signals.sinusoids(4, 200, 0.01, seed=5)[0])
+
+
+def test_pendulum_data_is_seeded_and_takes_a_system():
+    a = kx.pendulum_data(n_traj=2, n_steps=30, seed=1)
+    b = kx.pendulum_data(n_traj=2, n_steps=30, seed=1)
+    c = kx.pendulum_data(n_traj=2, n_steps=30, seed=2)
+    np.testing.assert_array_equal(a.X, b.X)
+    assert not np.allclose(a.U, c.U)
+    printed = ke.CartPendulum.thesis_printed(printed_parameters=True)
+    p = kx.pendulum_data(n_traj=2, n_steps=30, seed=1, system=printed)
+    assert not np.allclose(p.Y, a.Y)
+    with pytest.raises(ValueError, match="system"):
+        kx.pendulum_data(system=ke.VanDerPol())
+    with pytest.raises(ValueError, match="n_traj"):
+        kx.pendulum_data(n_traj=0)
+
+
+# --------------------------------------------------------------------------- model (3.3.1)
+def test_pendulum_model_structure(small_data):
+    m = kx.pendulum_model("thin_plate", n_centers=12, data=small_data, seed=0)
+    assert m.n_lift == 16 and m.A.shape == (16, 16) and m.B.shape == (16, 1)
+    np.testing.assert_array_equal(m.C, np.hstack([np.eye(4), np.zeros((4, 12))]))
+    assert m.lift.kind == "thin_plate"
+    # the centres are data columns (3.3.1)
+    for c in m.lift.centers.T:
+        assert np.any(np.all(small_data.X == c[:, None], axis=0))
+    assert m.dt == 0.01
+    # least squares (2.31) row by row: with ridge 0 each state row of the one-step residual
+    # is no larger than that of the feasible guess A = I, B = 0 (x+ = x), and much smaller
+    m0 = kx.pendulum_model("thin_plate", n_centers=12, data=small_data, seed=0, ridge=0.0)
+    Z = m0.lift(small_data.X)
+    res = np.linalg.norm(m0.C @ (m0.A @ Z + m0.B @ small_data.U) - small_data.Y, axis=1)
+    base = np.linalg.norm(small_data.Y - small_data.X, axis=1)
+    assert np.all(res <= base * (1 + 1e-9))
+    assert np.all(res < 0.5 * base)
+
+
+def test_pendulum_model_ridge_and_lift_options(small_data):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = kx.pendulum_model("inverse_quadratic", n_centers=20, data=small_data, ridge=1e-8)
+    assert m.info["ridge"] == 1e-8 and m.n_lift == 24
+    trig = kx.pendulum_model(lift=ke.TrigLift(4, [2]), data=small_data)
+    assert trig.n_lift == 6
+    np.testing.assert_array_equal(trig.lift(small_data.X[:, :3])[4:],
+                                  [np.sin(small_data.X[2, :3]), np.cos(small_data.X[2, :3])])
+    with pytest.raises(ValueError, match="kind"):
+        kx.pendulum_model("cubic", data=small_data)
+    with pytest.raises(ValueError, match="ridge"):
+        kx.pendulum_model(data=small_data, ridge=-1.0)
+    with pytest.raises(ValueError, match="lift"):
+        kx.pendulum_model(data=small_data, lift="trig")
+    with pytest.raises(ValueError, match="data"):
+        kx.pendulum_model(data=np.zeros((4, 10)))
+
+
+# --------------------------------------------------------------------------- test set
+def test_pendulum_test_set():
+    x0s, U = kx.pendulum_test_set(30, n_steps=150, seed=3, period=0.5, amplitude=0.4,
+                                  spread=(0.1, 0.0, 0.2, 0.3))
+    assert x0s.shape == (4, 30) and U.shape == (1, 30, 150)
+    dev = np.abs(x0s - kx.HANGING[:, None])
+    assert np.all(dev <= np.array([0.1, 0.0, 0.2, 0.3])[:, None])
+    assert np.all(dev[1] == 0.0) and dev[2].max() > 0.1
+    np.testing.assert_array_equal(U, np.repeat(U[:, :1], 30, axis=1))   # the same forcing
+    np.testing.assert_array_equal(np.unique(U), [-0.4, 0.4])
+    np.testing.assert_array_equal(U[0, 0, :25], 0.4)                      # half a period up
+    np.testing.assert_array_equal(U[0, 0, 25:50], -0.4)
+    again, _ = kx.pendulum_test_set(30, n_steps=150, seed=3, period=0.5, amplitude=0.4,
+                                    spread=(0.1, 0.0, 0.2, 0.3))
+    np.testing.assert_array_equal(again, x0s)
+    with pytest.raises(ValueError, match="spread"):
+        kx.pendulum_test_set(5, spread=(0.1, 0.1))
+    with pytest.raises(ValueError, match="amplitude"):
+        kx.pendulum_test_set(5, amplitude=0.0)
+
+
+# --------------------------------------------------------------------------- errors (3.1)-(3.2)
+def _linear_system():
+    Ac = np.array([[0.0, 1.0], [-2.0, -0.3]])
+    Bc = np.array([[0.0], [1.0]])
+    return ke.ControlSystem(lambda x, u: ops.vstack([Ac[0, 0] * x[0] + Ac[0, 1] * x[1],
+                                                     Ac[1, 0] * x[0] + Ac[1, 1] * x[1] + Bc[1, 0] * u[0]]),
+                            n_states=2, n_inputs=1)
+
+
+def _exact_linear_model(sys, dt=0.05):
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(2, 50))
+    U = rng.normal(size=(1, 50))
+    return ke.edmd(ke.Snapshots(X, sys.step(X, U, dt), U, dt=dt), ke.IdentityLift(2))
+
+
+def test_free_run_errors_exact_model_is_zero():
+    sys = _linear_system()
+    model = _exact_linear_model(sys)        # RK4 of a linear system is linear: EDMD is exact
+    rng = np.random.default_rng(1)
+    x0s = rng.normal(size=(2, 6))
+    U = rng.normal(size=(1, 6, 40))
+    err = kx.free_run_errors(model, sys, x0s, U)
+    assert err.rmse.shape == (2, 6) and err.rrmse.shape == (6,)
+    assert np.max(err.rmse) < 1e-10 and err.mean_rrmse < 1e-8
+    assert err.X_true.shape == (2, 6, 41) and err.n_diverged == 0
+
+
+def test_free_run_errors_match_metrics():
+    sys = _linear_system()
+    exact = _exact_linear_model(sys)
+    wrong = ke.KoopmanPredictor(0.98 * exact.A, exact.B, exact.C, exact.lift, dt=exact.dt)
+    rng = np.random.default_rng(2)
+    x0s = rng.normal(size=(2, 5))
+    U = rng.normal(size=(1, 5, 60))
+    err = kx.free_run_errors(wrong, sys, x0s, U)
+    X_true = sys.simulate(x0s, U, exact.dt)
+    X_pred = wrong.simulate(x0s, U)
+    for j in range(5):
+        np.testing.assert_allclose(err.rmse[:, j], ke.rmse(X_pred[:, j], X_true[:, j], per_state=True),
+                                   rtol=1e-12)
+        np.testing.assert_allclose(err.rrmse[j], ke.rrmse(X_pred[:, j], X_true[:, j]), rtol=1e-12)
+    np.testing.assert_allclose(err.mean_rmse, err.rmse.mean(axis=1))
+    assert err.mean_rrmse > 0.1
+    # reusing the truth gives the same numbers; a wrong truth is refused
+    again = kx.free_run_errors(wrong, sys, x0s, U, X_true=X_true)
+    np.testing.assert_array_equal(again.rmse, err.rmse)
+    with pytest.raises(ValueError, match="X_true"):
+        kx.free_run_errors(wrong, sys, x0s, U, X_true=X_true[:, :, :-1])
+    with pytest.raises(ValueError, match="X_true"):
+        kx.free_run_errors(wrong, sys, x0s, U, X_true=X_true + 1.0)
+
+
+def test_free_run_errors_divergence_and_bad_input():
+    sys = _linear_system()
+    exact = _exact_linear_model(sys)
+    blow = ke.KoopmanPredictor(1e3 * np.eye(2), exact.B, exact.C, exact.lift, dt=exact.dt)
+    x0s = np.ones((2, 3))
+    U = np.zeros((1, 3, 200))               # 1e3^200 overflows
+    err = kx.free_run_errors(blow, sys, x0s, U)
+    assert err.n_diverged == 3 and np.all(np.isinf(err.rmse))
+    with pytest.raises(ValueError, match="model"):
+        kx.free_run_errors("model", sys, x0s, U)
+    with pytest.raises(ValueError, match="x0s"):
+        kx.free_run_errors(exact, sys, np.ones((3, 3)), U)
+    no_dt = ke.KoopmanPredictor(exact.A, exact.B, exact.C, exact.lift)
+    with pytest.raises(ValueError, match="dt"):
+        kx.free_run_errors(no_dt, sys, x0s, U)
+
+
+def test_ridge_removes_spurious_eigenvalues_on_printed_data():
+    """REFERENCES.md s.3: unregularized fits on the printed-parameter data can put
+    eigenvalues outside the unit circle; ridge 1e-8 brings the spectral radius to 1."""
+    printed = ke.CartPendulum.thesis_printed(printed_parameters=True)
+    data = kx.pendulum_data(seed=0, system=printed)
+    rho0, rho1 = [], []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for kind in ("gauss", "inverse_quadratic", "inverse_multiquadric"):
+            rho0.append(kx.pendulum_model(kind, data=data, ridge=0.0).spectral_radius)
+            rho1.append(kx.pendulum_model(kind, data=data, ridge=1e-8).spectral_radius)
+    assert max(rho0) > 1.05
+    assert max(rho1) < 1.001
+
+
+# --------------------------------------------------------------------------- unit-03 checks
+def _stub(*args):
+    raise NotImplementedError()
+
+
+def _ph_good(r2, k):
+    return r2 ** (k / 2) * 0.5 * np.log(r2, out=np.zeros_like(r2), where=r2 > 0)
+
+
+def test_check_rbf_polyharmonic():
+    chk = ke.checks.unit03.rbf_polyharmonic
+    assert chk(_ph_good, verbose=False).passed
+    assert not chk(_stub, verbose=False).passed
+    assert not chk(lambda r2, k: r2 ** (k / 2) * np.log(np.sqrt(r2)), verbose=False).passed  # nan at 0
+    assert not chk(lambda r2, k: np.where(r2 > 0, r2 ** (k / 2) * 0.5 * np.log(r2), 0.0),
+                   verbose=False).passed                                   # warns at 0
+    assert not chk(lambda r2, k: _ph_good(r2, k) * 2.0, verbose=False).passed  # log r2, not log sqrt
+    assert not chk(lambda r2, k: _ph_good(r2, 3.0), verbose=False).passed  # ignores k
+
+
+def test_check_rmse_per_state():
+    chk = ke.checks.unit03.rmse_per_state
+    assert chk(lambda p, t: np.sqrt(np.mean((p - t) ** 2, axis=1)), verbose=False).passed
+    assert not chk(_stub, verbose=False).passed
+    assert not chk(lambda p, t: np.sqrt(np.mean((p - t) ** 2, axis=0)), verbose=False).passed
+    assert not chk(lambda p, t: np.sqrt(np.sum((p - t) ** 2, axis=1) / (p.shape[1] - 1)),
+                   verbose=False).passed
+    assert not chk(lambda p, t: np.mean(np.abs(p - t), axis=1), verbose=False).passed
+
+
+def test_check_trig_features():
+    chk = ke.checks.unit03.trig_features
+    assert chk(lambda X, a: np.vstack([np.sin(X[a]), np.cos(X[a])]), verbose=False).passed
+    assert not chk(_stub, verbose=False).passed
+    assert not chk(lambda X, a: np.vstack([np.cos(X[a]), np.sin(X[a])]), verbose=False).passed
+    assert not chk(lambda X, a: np.vstack([np.vstack([np.sin(X[i]), np.cos(X[i])]) for i in a]),
+                   verbose=False).passed                                   # interleaved
+    assert not chk(lambda X, a: np.vstack([X[a], np.sin(X[a])]), verbose=False).passed
+
+
+# --------------------------------------------------------------------------- unit-03 figures
+def test_unit03_figures():
+    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
+
+    figs = [ke.plotting.plot_rbf_kernels(n_grid=21)]
+    t = np.arange(11) * 0.1
+    X = np.random.default_rng(0).normal(size=(4, 11))
+    figs.append(ke.plotting.plot_free_run(t, X, {"model": X + 0.1, "diverged": X * 1e30}))
+    figs.append(ke.plotting.plot_spectra({"a": np.array([1.2, 0.5 + 0.5j]), "b": np.array([0.9])}))
+    figs.append(ke.plotting.plot_angle_range(t, X[2:]))
+    assert all(isinstance(f, Figure) for f in figs)
+    assert len(figs[0].axes) >= 10            # five kernels, image and profile (+ colorbars)
+    with pytest.raises(ValueError, match="X_true"):
+        ke.plotting.plot_free_run(t, X[:, :5], {})
+    with pytest.raises(ValueError, match="prediction"):
+        ke.plotting.plot_free_run(t, X, {"bad": X[:2]})
+    with pytest.raises(ValueError, match="eigs"):
+        ke.plotting.plot_spectra({})
+    plt.close("all")
