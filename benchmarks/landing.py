@@ -68,19 +68,23 @@ def failure_modes(lander, model):
     return rows
 
 
-def dense_vs_sparse(lander, model, repeats: int = 5):
-    """Median time of one SOCP solve at the nominal start's horizon, both forms."""
+def dense_vs_sparse(lander, model, horizons=(20, 40, 80), repeats: int = 5):
+    """Median time of one SOCP solve from the nominal start, both forms, interleaved so
+    that both see the same machine load. Returns {Np: (t_sparse, t_dense, J_sparse, J_dense)}."""
     xi = lk.log_mass_state(lander.reference_initial_state())
+    ctrls = {form: lk.KoopmanLandingMPC(model, lander, form=form, horizon_range=(4.0, 60.0))
+             for form in ("sparse", "dense")}
     out = {}
-    for form in ("sparse", "dense"):
-        ctrl = lk.KoopmanLandingMPC(model, lander, form=form)
-        ctrl.solve(xi, 40)
-        times = []
+    for Np in horizons:
+        times = {form: [] for form in ctrls}
+        cost = {}
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            plan = ctrl.solve(xi, 40)
-            times.append(time.perf_counter() - t0)
-        out[form] = (float(np.median(times)), plan.cost)
+            for form, ctrl in ctrls.items():
+                t0 = time.perf_counter()
+                cost[form] = ctrl.solve(xi, Np).cost
+                times[form].append(time.perf_counter() - t0)
+        out[Np] = (float(np.median(times["sparse"])), float(np.median(times["dense"])),
+                   cost["sparse"], cost["dense"])
     return out
 
 
@@ -112,10 +116,13 @@ def main():
              f"campaign wall time {t_total:.1f} s (including the optimum of each start).", ""]
     ds = dense_vs_sparse(lander, model)
     lines += ["## Dense (condensed, 2.44) vs sparse (2.39) form", "",
-              f"One SOCP at Np = 40: sparse {1e3 * ds['sparse'][0]:.1f} ms, dense "
-              f"{1e3 * ds['dense'][0]:.1f} ms (ratio dense/sparse "
-              f"{ds['dense'][0] / ds['sparse'][0]:.2f}); optimal costs {ds['sparse'][1]:.4f} and "
-              f"{ds['dense'][1]:.4f}.", ""]
+              "One SOCP from the nominal start (median of 5, interleaved):", "",
+              "| Np | sparse [ms] | dense [ms] | dense / sparse | J sparse | J dense |",
+              "|---:|---:|---:|---:|---:|---:|"]
+    for Np, (ts, td, js, jd) in ds.items():
+        lines.append(f"| {Np} | {1e3 * ts:.1f} | {1e3 * td:.1f} | {td / ts:.2f} | {js:.4f} | "
+                     f"{jd:.4f} |")
+    lines.append("")
     if not args.no_failure_modes:
         lines += ["## Failure modes (nominal start)", "",
                   "| case | event | success | speed [m/s] | miss [m] | fuel [kg] | gap [%] |",

@@ -8,7 +8,6 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-
 # --- units 00-02: the operator, linear predictors ---
 
 
@@ -53,7 +52,8 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
     (rod,) = ax.plot([], [], "-", color="0.2", lw=2)
     (bob,) = ax.plot([], [], "o", color="tab:red", ms=10)
     (trace,) = ax.plot([], [], "-", color="tab:red", lw=0.8, alpha=0.4)
-    label = ax.set_title("")
+    label = ax.set_title(title)
+    fig.tight_layout()
 
     def draw(i):
         k = idx[i]
@@ -554,8 +554,8 @@ def plot_belief(t, y_true, y_believed, y_ref=None, *, ylabel="cart position x [m
     fig, (ax, axe) = plt.subplots(2, 1, figsize=(7.2, 4.4), sharex=True,
                                   gridspec_kw={"height_ratios": [2, 1]})
     if y_ref is not None:
-        ax.plot(t, np.asarray(y_ref, float).reshape(-1)[: t.size], color="tab:red", lw=1.2,
-                label="reference")
+        yr = np.asarray(y_ref, float).reshape(-1)[: t.size]
+        ax.plot(t[: yr.size], yr, color="tab:red", lw=1.2, label="reference")
     yt = np.asarray(y_true, float).reshape(-1)[: t.size]
     yb = np.asarray(y_believed, float).reshape(-1)[: t.size]
     ax.plot(t, yt, "k-", lw=1.6, label="plant")
@@ -754,5 +754,38 @@ def plot_landing(run, optimum=None, *, params=None, title=None):
     axes[1, 1].legend(fontsize=8)
     if title:
         fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def plot_t_go_search(runs, *, dt: float | None = None, title=None):
+    """The Koopman landing controller's 1-D search for the time to go (unit 07): the cost
+    J(Np) = fuel + soft terminal penalty of each horizon the search evaluated, against
+    t_go = Np dt, with the chosen t_go marked.
+
+    Parameters
+    ----------
+    runs : LandingRun, a list of them, or a dict label -> run
+        From :func:`koopedu.landing.land` (``run.info["t_go_search"]`` holds the costs).
+    dt : float, optional
+        Control period, s (default: from ``run.info``: t_go_initial / np_initial).
+    """
+    items = _landing_items(runs)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for i, (label, run) in enumerate(items):
+        info = run.info
+        if "t_go_search" not in info:
+            raise ValueError("`runs` must come from koopedu.landing.land (no t_go search in "
+                             "run.info)")
+        step = dt if dt is not None else info["t_go_initial"] / info["np_initial"]
+        n = np.array(sorted(info["t_go_search"]), float)
+        J = np.array([info["t_go_search"][k] for k in sorted(info["t_go_search"])], float)
+        ok = np.isfinite(J)                      # inf: the SOCP was infeasible at that Np
+        line, = ax.semilogy(n[ok] * step, J[ok], "o-", ms=4, label=label or f"run {i}")
+        ax.axvline(info["t_go_initial"], color=line.get_color(), ls=":", lw=1)
+    ax.set_xlabel("time to go t_go = Np dt [s]")
+    ax.set_ylabel("cost J (fuel + terminal penalty) [m/s]")
+    ax.set_title(title or "Search for the time to go (dotted: chosen)")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig

@@ -1,7 +1,12 @@
-"""Shared pytest setup: a headless matplotlib for tests and for nbval's kernels.
+"""Shared pytest setup for the tests and for the kernels nbval starts for the notebooks.
 
-The environment variable is set when this file is imported, before any test imports
-matplotlib; the kernels nbval starts for the notebooks inherit it.
+The environment is set when this file is imported, before any test imports numpy or
+matplotlib; the kernels inherit it:
+
+- ``MPLBACKEND=Agg``: headless plotting;
+- one BLAS thread per process (unless already set): under ``pytest -n 2`` two workers
+  already fill two cores, and OpenBLAS's extra threads only spin (measured: the kernel
+  CPU time of a notebook halves).
 """
 
 from __future__ import annotations
@@ -12,6 +17,11 @@ import sys
 import pytest
 
 os.environ["MPLBACKEND"] = "Agg"
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+# One BLAS thread per process (inherited by nbval's kernels): loops of small matrix
+# products (free runs, MPC steps) are 5-10x slower when OpenBLAS threads fight over 2 cores.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 @pytest.fixture(autouse=True)

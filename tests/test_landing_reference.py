@@ -272,3 +272,15 @@ def test_landing_figures(planar_plan, vertical_bang_bang):
         plt.close(fig)
     assert len(kp.plot_landing_thrust(planar_plan).axes) == 2  # |T| and tilt
     plt.close("all")
+
+
+def test_free_final_time_search_finds_a_narrow_window():
+    """A steep, fast dispersed start whose feasible t_f window is narrow: the old uniform
+    grid stepped over it and raised. The scan must find the optimum that a bracketed
+    golden-section search around it finds."""
+    lander = ke.PlanarLander()
+    x0 = np.array([-76.83, 3135.14, 114.74, -256.25, 55000.0])
+    plan = fuel_optimal(lander, x0)
+    bracketed = fuel_optimal(lander, x0, t_f_bracket=(18.0, 24.0))
+    assert plan.fuel == pytest.approx(bracketed.fuel, rel=1e-3)
+    assert plan.t_f == pytest.approx(bracketed.t_f, abs=0.05)

@@ -16,4 +16,6 @@ from . import unit00  # noqa: E402
 from . import unit01  # noqa: E402
 from . import unit02  # noqa: E402
 from . import unit03  # noqa: E402
-from . import unit07  # noqa: E402
+from . import unit07  # noqa: E402, F401
+from . import unit05  # noqa: E402, F401
+from . import unit06  # noqa: E402, F401

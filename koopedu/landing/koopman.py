@@ -6,7 +6,9 @@ The pieces, in the order the data flows (DESIGN.md):
    input is the thrust *acceleration* a = T / m plus a slack sigma >= |a|:
    u = [a; sigma]. Then
 
-       r' = v,    v' = a + g(h) + (drag) / m,    zeta' = m'/m = -|a| / (Isp g0),
+       r' = v,    v' = a - q v - (0, g(h)),    zeta' = m'/m = -|a| / (Isp g0),
+
+   with q v the drag acceleration (3.8) (q = rho(h) S_ref C_D |v| / (2 m), 1/s),
 
    so gravity and thrust enter linearly and the mass dynamics are *linear* in the slack:
    zeta' = -sigma / (Isp g0). The fuel used, m0 - m_f = m0 (1 - exp(zeta_f - zeta_0)),
@@ -21,21 +23,28 @@ The pieces, in the order the data flows (DESIGN.md):
 3. **Controller.** :class:`KoopmanLandingMPC` solves, every control period, the convex
    second-order cone program
 
-       minimize    dt sum_k sigma_k + 1/2 |W^(1/2) (C z_Np - xi_target)|^2   (fuel + soft
-                                                                             terminal)
+       minimize    dt sum_k sigma_k + 1/2 e^T W e          (fuel + soft terminal condition)
+                   + w_s dt s + (w_a dt / 2) sum_k |a_k - a_{k-1}|^2   (reserve use, smoothing)
        subject to  z_{k+1} = A z_k + B u_k + d_hat            (Koopman predictor + bias)
+                   e = C z_Np - xi_target                     (terminal error)
                    |a_k| <= sigma_k                            (second-order cone)
                    T_min e^{-zeta} <= sigma_k <= (1 - r_k) T_max e^{-zeta}
                                   (linearized about the predicted zeta profile)
                    h_k >= 0
 
-   and applies the first move T = m a_0 (receding horizon, Algorithm 1). Three design
-   rules make it land where a naive design crashes:
+   and applies the first move T = m a_0 (receding horizon, Algorithm 1). The small
+   smoothing term removes the chattering of the (nearly degenerate) fuel-optimal plans
+   between lowest and full thrust. Three design rules make it land where a naive design
+   crashes:
 
    - a **thrust reserve** r_k = ``reserve`` for every move but the first (k >= 1): a plan
-     that needs full thrust at every step has no margin left for model error;
+     that needs full thrust at every step has no margin left for model error. The first
+     move may use the reserve, s = max(0, sigma_0 - (1 - r) T_max / m), at a price w_s
+     (``reserve_penalty``), so the closed loop spends it only when it is behind its plan;
    - a **shrinking horizon**: the time to go t_go = Np dt is chosen once by a 1-D search
-     (the Np of least cost) and then decreases by dt each period; a horizon that keeps its
+     (the Np of least cost, with the reserve applied) and then decreases by dt each period
+     (in the last ``final_window`` periods it may slip by one period, at most
+     ``max_extensions`` times, when that lands more softly); a horizon that keeps its
      length lets the controller postpone the landing (hover) until the tank is dry;
    - **bias correction**: the one-step prediction error of the lifted state,
      e_k = psi(x_k) - A psi(x_{k-1}) - B u_{k-1}, is low-pass filtered into d_hat and fed to
@@ -45,9 +54,11 @@ The pieces, in the order the data flows (DESIGN.md):
 The prediction can be written condensed, Z = Abar z_0 + Bbar U (2.44), built with
 :func:`koopedu.mpc.condense.prediction_matrices` (``form="dense"``), or with the lifted
 states kept as variables and the predictor as equality constraints (``form="sparse"``,
-the sparse form (2.39), the default). Both give the same optimum; the sparse one is
-several times faster here because the altitude and mass constraints make every row of
-the condensed problem dense (``benchmarks/landing.py`` measures both).
+the sparse form (2.39), the default). Both give the same optimum (a test checks it). The
+altitude and mass constraints make every row of the condensed problem dense, while the
+sparse form's KKT system is banded: at the horizons of this landing (Np <= 40) the two
+take about the same time (dense / sparse 0.7 to 1.6 in repeated runs on a loaded machine),
+at Np = 80 the sparse one is 2 to 3 times faster (``benchmarks/landing.py`` measures both).
 """
 
 from __future__ import annotations
@@ -94,7 +105,7 @@ def _check_lander(lander) -> Lander:
 
 
 def _dim(lander: Lander) -> int:
-    return len(lander._vel)
+    return lander.n_dims
 
 
 def log_mass_state(x) -> np.ndarray:
@@ -344,8 +355,23 @@ def fuel_from_slack(sigma, dt: float, m0: float, isp: float, g0: float = 9.81) -
 # --------------------------------------------------------------------------- controller
 @dataclass
 class _Plan:
-    U: np.ndarray          # (Np, d+1)
-    Z: np.ndarray          # (Np+1, N)
+    """One solution of the landing SOCP.
+
+    Attributes
+    ----------
+    U : array, shape (Np, d+1)
+        Planned inputs u_k = [a_k (m/s^2); sigma_k].
+    Z : array, shape (Np+1, N)
+        Predicted lifted states z_0 .. z_Np (rows); ``Z[:, :2d+1]`` is xi = [r, v, ln m].
+    cost : float
+        Optimal cost: dt sum(sigma) + terminal penalty (+ reserve and smoothing terms).
+    status : str
+        Clarabel's status (``"Solved"``, ...), prefixed ``"fallback:"`` if the altitude
+        constraint had to be dropped.
+    """
+
+    U: np.ndarray
+    Z: np.ndarray
     cost: float
     status: str
 
@@ -388,13 +414,27 @@ class KoopmanLandingMPC:
         closed loop then falls behind its plan and hovers at the end.
     form : {"sparse", "dense"}
         How the prediction enters the SOCP (see the module docstring).
+    horizon_slack : int
+        Also try horizons Np+1 .. Np+slack at every step and keep the cheapest (0: the
+        strict shrinking rule; only used with ``shrink_horizon``).
+    reserve_penalty : float
+        Price w_s of the first move's use of the reserve, relative to the fuel price.
+    smoothing : float
+        Weight w_a of the thrust-acceleration smoothing term, (s/m)^2 per s.
+    final_window, max_extensions : int
+        In the last ``final_window`` periods the touchdown may slip by one period per
+        step, at most ``max_extensions`` times per landing.
 
     Notes
     -----
     Call :meth:`reset` with the initial state (it searches t_go), then :meth:`control`
-    once per period. :func:`land` does both. Each solve uses Clarabel (interior point);
-    a failed solve raises ``RuntimeError`` naming the status unless a fallback applies
-    (the previous plan's next move, shifted).
+    once per period; :func:`land` does both. Each SOCP is solved by Clarabel (interior
+    point). If it is infeasible (typically: the ground can no longer be avoided within the
+    thrust bounds) it is solved again without the altitude constraint, so the vehicle
+    lands as softly as the bounds allow, and the status is recorded as ``"fallback:..."``;
+    if that fails too, ``RuntimeError`` names the solver status. Attributes after a run:
+    ``plan`` (the last plan), ``horizons``, ``statuses``, ``step_times`` (s per control
+    step), ``bias`` (the disturbance estimate d_hat), ``t_go_search`` (cost per Np).
     """
 
     def __init__(self, model, lander, *, target: float | None = None, reserve: float = 0.05,

@@ -29,8 +29,9 @@ optional glide slope.
 Drag (and the altitude dependence of gravity) makes the problem nonconvex. **Successive
 convexification**: a_ext is evaluated along the previous plan (fixed, a known disturbance)
 and the convex problem is solved again, until the fuel changes by less than ``fuel_rtol``
-(0.1 %). **Free final time**: an outer 1-D search over t_f (a coarse grid, then golden
-section around its best point; t_f below the minimum landing time is infeasible).
+(0.1 %). **Free final time**: an outer 1-D search over t_f (a scan upward from a lower
+bound on the landing time, then golden section around its best point; t_f below the
+minimum landing time is infeasible).
 Finally the plan is **checked** by flying its thrust (interpolated linearly) open loop on
 the nonlinear model; the terminal position and velocity errors are reported.
 
@@ -291,7 +292,7 @@ def _check_lander(lander):
 
 def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
                  t_f: float | None = None, t_f_bracket: tuple[float, float] | None = None,
-                 n_nodes: int = 60, n_grid: int = 7, t_f_tol: float = 0.01,
+                 n_nodes: int = 60, t_f_step: float = 0.05, t_f_tol: float = 0.01,
                  fuel_rtol: float = 1e-3, max_iter: int = 15,
                  glide_slope_deg: float | None = None, final_speed: float = 0.0,
                  solver: str = "CLARABEL",
@@ -312,15 +313,17 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
     t_f : float, optional
         Fix the final time (s) instead of searching it.
     t_f_bracket : (float, float), optional
-        Search t_f in this interval (s) by golden section only, skipping the coarse grid:
-        the fast option when a good bracket is known (e.g. from a neighbouring solve).
-        Default: a coarse grid of ``n_grid`` points over [stopping time at full thrust,
-        burn time of the whole tank at lowest thrust], refined twice (halved spacing) if
-        no point of it is feasible.
+        Search t_f in this interval (s) by golden section only, skipping the scan: the
+        fast option when a good bracket is known (e.g. from a neighbouring solve).
+        Default: scan upward from a lower bound on the landing time (the stopping time
+        at full thrust) in steps of ``t_f_step`` (relative) until the fuel, feasible at
+        last, starts to rise; then golden section on the last three scan points.
     n_nodes : int
         Number of intervals N (N + 1 nodes). 60 gives about 0.1 % of the N = 400 fuel.
-    n_grid : int
-        Points of the coarse t_f grid.
+    t_f_step : float
+        Relative step of the t_f scan (0.05: each point 5 % later than the previous).
+        Fine enough not to step over the narrow feasible window of a start that can
+        barely land (the planar case has about 5 s of window above 19.2 s).
     t_f_tol : float
         Width (s) at which the golden-section search stops.
     fuel_rtol : float
@@ -359,7 +362,7 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
     _check_lander(lander)
     x0 = lander.reference_initial_state() if x0 is None else lander.check_state(x0, "x0")
     N = check_int(n_nodes, "n_nodes", minimum=5)
-    n_grid = check_int(n_grid, "n_grid", minimum=3)
+    t_f_step = check_positive(t_f_step, "t_f_step")
     max_iter = check_int(max_iter, "max_iter", minimum=1)
     fuel_rtol = check_positive(fuel_rtol, "fuel_rtol")
     t_f_tol = check_positive(t_f_tol, "t_f_tol")
@@ -413,21 +416,26 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
             t_lo = max(0.5, 0.9 * np.linalg.norm(v0) / a_max)
             t_hi = (m0 - p.m_dry) / (p.alpha * max(p.thrust_min, 1e-3 * p.thrust_max))
             t_hi = max(t_hi, 2.0 * t_lo)
-            # coarse grid; if no point is feasible the window may be narrow: halve the
-            # spacing (twice) before giving up
-            n_pts = n_grid
-            for _ in range(3):
-                grid = np.linspace(t_lo, t_hi, n_pts)
-                fuels = np.array([evaluate(tf) for tf in grid])
-                if np.any(np.isfinite(fuels)):
+            # Scan upward from the lower bound: infeasible (inf) until the minimum landing
+            # time, then the fuel falls and rises again; stop once it rises and bracket
+            # the minimum by the last three points. A uniform grid over [t_lo, t_hi] can
+            # step right over a narrow feasible window.
+            grid, fuels = [], []
+            tf = t_lo
+            while tf <= t_hi * (1.0 + t_f_step):
+                grid.append(min(tf, t_hi))
+                fuels.append(evaluate(grid[-1]))
+                if len(fuels) >= 2 and np.isfinite(fuels[-2]) and fuels[-1] > fuels[-2]:
                     break
-                n_pts = 2 * n_pts - 1
-            else:
+                if grid[-1] >= t_hi:
+                    break
+                tf *= 1.0 + t_f_step
+            if not np.any(np.isfinite(fuels)):
                 raise ValueError(f"no feasible landing found for t_f in [{t_lo:.2f}, "
-                                 f"{t_hi:.2f}] s ({n_pts} points) from x0 = {x0.tolist()}: "
+                                 f"{t_hi:.2f}] s ({len(grid)} points) from x0 = {x0.tolist()}: "
                                  "the vehicle cannot stop in time, or the tank is too small")
             i = int(np.argmin(fuels))
-            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+            lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
         else:
             lo, hi = (check_positive(b, "t_f_bracket") for b in t_f_bracket)
             if lo >= hi:

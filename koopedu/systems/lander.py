@@ -328,6 +328,11 @@ class Lander(ControlSystem):
                              f"m_dry = {self.params.m_dry!r} kg")
         return x
 
+    @property
+    def n_dims(self) -> int:
+        """d, the number of spatial dimensions (1 vertical, 2 planar)."""
+        return len(self._vel)
+
     def velocity(self, x) -> np.ndarray:
         """Velocity components of a state (m/s): ``x[vel]``, shape (d,) or (d, T)."""
         return np.asarray(x)[list(self._vel)]
