@@ -59,12 +59,18 @@ def rrmse(pred, true, *, per_state: bool = False):
     pred, true = _pair(pred, true)
     if pred.ndim == 1:
         pred, true = pred[None], true[None]
-    num = ((pred - true) ** 2).reshape(pred.shape[0], -1).sum(axis=1)
-    den = (true**2).reshape(true.shape[0], -1).sum(axis=1)
+    # divide by the largest |true| first so that tiny or huge signals neither underflow
+    # nor overflow when squared (the ratio is scale-invariant)
+    err = (pred - true).reshape(pred.shape[0], -1)
+    ref = true.reshape(true.shape[0], -1)
     if per_state:
-        if np.any(den == 0):
+        scale = np.max(np.abs(ref), axis=1, keepdims=True)
+        if np.any(scale == 0):
             raise ValueError("`true` has a row that is identically zero; its rRMSE is undefined")
+        num = np.sum((err / scale) ** 2, axis=1)
+        den = np.sum((ref / scale) ** 2, axis=1)
         return 100.0 * np.sqrt(num / den)
-    if den.sum() == 0:
+    scale = np.max(np.abs(ref))
+    if scale == 0:
         raise ValueError("`true` is identically zero; the rRMSE is undefined")
-    return float(100.0 * np.sqrt(num.sum() / den.sum()))
+    return float(100.0 * np.sqrt(np.sum((err / scale) ** 2) / np.sum((ref / scale) ** 2)))

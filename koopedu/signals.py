@@ -28,6 +28,12 @@ def time_grid(n_steps: int, dt: float) -> np.ndarray:
     return np.arange(n_steps) * check_positive(dt, "dt")
 
 
+def _batch_shape(n_inputs, n_traj, n_steps) -> tuple[int, int, int]:
+    """Validate the (m, K, T) shape of a batch of input sequences."""
+    return (check_int(n_inputs, "n_inputs", minimum=1), check_int(n_traj, "n_traj", minimum=1),
+            check_int(n_steps, "n_steps", minimum=1))
+
+
 def _interval(value, name):
     lo, hi = (float(v) for v in value)
     if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
@@ -63,9 +69,7 @@ def sinusoids(n_traj: int, n_steps: int, dt: float, *, amplitude=(0.1, 1.0),
     >>> ke.signals.sinusoids(20, 1000, 0.01, seed=0).shape
     (1, 20, 1000)
     """
-    K = check_int(n_traj, "n_traj", minimum=1)
-    T = check_int(n_steps, "n_steps", minimum=1)
-    m = check_int(n_inputs, "n_inputs", minimum=1)
+    m, K, T = _batch_shape(n_inputs, n_traj, n_steps)
     rng = rng_from(seed)
     a = rng.uniform(*_interval(amplitude, "amplitude"), size=(m, K, 1))
     w = rng.uniform(*_interval(omega, "omega"), size=(m, K, 1))
@@ -102,9 +106,7 @@ def random_uniform(n_traj: int, n_steps: int, *, low=-1.0, high=1.0, n_inputs: i
     -------
     Us : array, shape (m, K, T)
     """
-    K = check_int(n_traj, "n_traj", minimum=1)
-    T = check_int(n_steps, "n_steps", minimum=1)
-    m = check_int(n_inputs, "n_inputs", minimum=1)
+    m, K, T = _batch_shape(n_inputs, n_traj, n_steps)
     lo, hi = _interval((low, high), "low, high")
     return rng_from(seed).uniform(lo, hi, size=(m, K, T))
 
@@ -117,9 +119,7 @@ def prbs(n_traj: int, n_steps: int, *, amplitude: float = 1.0, hold: int = 10,
     -------
     Us : array, shape (m, K, T)
     """
-    K = check_int(n_traj, "n_traj", minimum=1)
-    T = check_int(n_steps, "n_steps", minimum=1)
-    m = check_int(n_inputs, "n_inputs", minimum=1)
+    m, K, T = _batch_shape(n_inputs, n_traj, n_steps)
     hold = check_int(hold, "hold", minimum=1)
     n_blocks = -(-T // hold)
     levels = rng_from(seed).choice([-1.0, 1.0], size=(m, K, n_blocks))

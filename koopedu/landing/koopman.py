@@ -63,6 +63,8 @@ at Np = 80 the sparse one is 2 to 3 times faster (``benchmarks/landing.py`` meas
 
 from __future__ import annotations
 
+import dataclasses
+
 import time
 from dataclasses import dataclass, field
 
@@ -939,30 +941,15 @@ def land(controller: KoopmanLandingMPC, x0, *, t_max: float = 60.0) -> LandingRu
     x = lander.check_state(x0, "x0").copy()
     controller.reset(x)
     search_time = float(sum(controller.solve_times))
-    ts, xs, us = [0.0], [x.copy()], []
-    t, event = 0.0, "timeout"
-    dt = controller.dt
-    for _ in range(int(np.ceil(t_max / dt - 1e-9))):
-        cmd = controller.control(x)
-        x, tau, u_app, ev = lander.advance(x, cmd, dt)
-        t += tau
-        ts.append(t)
-        xs.append(x.copy())
-        us.append(u_app)
-        if ev == "touchdown":
-            event = "touchdown"
-            break
-        if ev == "empty_tank":
-            event = "empty_tank"
-            break
+    run = lander.simulate_until_touchdown(x, lambda t, x: controller.control(x), controller.dt,
+                                          t_max=t_max, stop_on_empty_tank=True,
+                                          target=controller.target)
     info = {"horizons": list(controller.horizons), "statuses": list(controller.statuses),
-            "np_initial": controller.np_initial, "t_go_initial": controller.np_initial * dt,
+            "np_initial": controller.np_initial,
+            "t_go_initial": controller.np_initial * controller.dt,
             "t_go_search": dict(controller.t_go_search), "search_time": search_time,
             "bias": controller.bias.copy()}
-    return LandingRun.from_trajectory(lander, np.array(ts), np.array(xs).T,
-                                      np.array(us).T.reshape(lander.n_inputs, -1), event,
-                                      target=controller.target,
-                                      solve_times=controller.step_times, info=info)
+    return dataclasses.replace(run, solve_times=np.asarray(controller.step_times), info=info)
 
 
 @dataclass
