@@ -45,7 +45,12 @@ def main() -> str:
         return Zp @ np.linalg.pinv(np.vstack([Z, data.U]))
 
     t_pinv, AB = best_of(pinv_fit, repeat=3)
-    agree = np.max(np.abs(np.hstack([model.A, model.B]) - AB))
+    # The inverse-quadratic Gram matrix is ill-conditioned, so the two [A B] differ entry by
+    # entry; what matters is how well each fits the data: the relative residual of Z+.
+    Z, Zp = lift(data.X), lift(data.Y)
+    W = np.vstack([Z, data.U])
+    res = lambda M: np.linalg.norm(Zp - M @ W) / np.linalg.norm(Zp)  # noqa: E731
+    res_ne, res_pinv = res(np.hstack([model.A, model.B])), res(AB)
 
     rows = [
         ("collect 20 x 1000 steps (vectorized)", t_collect, t_loop, "loop over trajectories"),
@@ -56,8 +61,9 @@ def main() -> str:
     for name, t, tb, base in rows:
         lines.append(f"| {name} | {t:.4f} | {base} | {tb:.4f} | {tb / t:.1f}x |")
     lines.append("")
-    lines.append(f"Lifting X and Y alone: {t_lift:.4f} s. Normal equations vs pseudoinverse: "
-                 f"max |difference| of [A B] = {agree:.2e} (ridge 1e-8).")
+    lines.append(f"Lifting X and Y alone: {t_lift:.4f} s. Relative residual of Z+ (the fit "
+                 f"quality): normal equations with ridge 1e-8 {res_ne:.2e}, pseudoinverse "
+                 f"{res_pinv:.2e}; cond(G) = {model.info['cond_G']:.1e}.")
     text = "\n".join(lines)
     print(text)
     out = Path(__file__).parent / "results" / "foundation.md"

@@ -1,7 +1,7 @@
 """Course tooling: release student notebooks from the masters, open the course, grade.
 
 The instructor masters in ``solutions/NN_name.ipynb`` carry nbgrader's markers
-(``/work/notes/NOTEBOOKS.md``, ``course/releasing.md``). :func:`release_notebook` turns
+(``course/releasing.md`` describes them for instructors). :func:`release_notebook` turns
 one master into its student version, the way ``nbgrader generate_assignment`` would:
 
 - in a code cell, ``### BEGIN SOLUTION`` ... ``### END SOLUTION`` (markers included)
@@ -165,7 +165,7 @@ def _nbgrader(cell) -> dict:
 class _CellResult:
     lines: list[str]                       # student lines
     secret: list[tuple[int, str]]          # (1-based master line, text) inside regions
-    public: list[str]                      # master lines outside regions (and stubs)
+    public: list[str]                      # master lines outside regions
 
 
 def _marker(line: str) -> str | None:
@@ -255,8 +255,10 @@ def _release_cell(cell, index: int, name: str, problems: list[Problem]) -> _Cell
                 fail(lineno, f"{STUB_PREFIX!r} must be the first line(s) right after "
                              f"{BEGIN_SOLUTION!r} in a code cell")
             else:
-                code = line.strip()[len(STUB_PREFIX):].strip()
-                if not code:
+                # drop the one space after the colon; deeper indentation is the stub's own
+                rest = line.strip()[len(STUB_PREFIX):]
+                code = (rest[1:] if rest.startswith(" ") else rest).rstrip()
+                if not code.strip():
                     fail(lineno, f"empty {STUB_PREFIX!r} line")
                 stub.append(code)
             continue

@@ -78,6 +78,13 @@ def test_several_stub_lines_and_top_level_region():
     assert student.cells[0].source == "# YOUR CODE HERE\na = 0\nb = 0"
 
 
+def test_stub_lines_keep_their_relative_indentation():
+    src = "def f(xs):\n    ### BEGIN SOLUTION\n    ### STUB: for x in xs:\n" \
+          "    ### STUB:     print(x)\n    return sorted(xs)\n    ### END SOLUTION"
+    out = release_notebook(notebook(solution_cell(src))).cells[0].source
+    assert out == "def f(xs):\n    # YOUR CODE HERE\n    for x in xs:\n        print(x)"
+
+
 def test_two_regions_in_one_cell():
     src = "def f(x):\n    ### BEGIN SOLUTION\n    return 2 * x\n    ### END SOLUTION\n\n" \
           "def g(x):\n    ### BEGIN SOLUTION\n    return 3 * x\n    ### END SOLUTION"

@@ -1,6 +1,8 @@
 """Tests of the models: RK4 order, the cart-pendulum against an independent Lagrangian,
 energy conservation, the CasADi form, linearization and argument checks."""
 
+import functools
+
 import numpy as np
 import pytest
 import sympy as sp
@@ -48,6 +50,7 @@ def test_simulate_batch_equals_single():
         np.testing.assert_allclose(Xb[:, k], pend.simulate(x0s[:, k], Us[:, k], 0.01), atol=1e-14)
 
 
+@functools.lru_cache(maxsize=1)
 def lagrangian_accelerations():
     """Independent derivation: Lagrangian of the cart with a point-mass bob at
     (x + l sin th, l cos th), generalized forces G u - mu x_dot on x and 0 on th."""

@@ -11,7 +11,7 @@ __all__ = ["Case", "CheckReport", "fallback", "run_check"]
 
 # Unit modules are imported here as they are written:
 # from . import unit01, unit02, ...
-from . import unit04  # noqa: E402
+from . import unit04  # noqa: E402, F401
 from . import unit00  # noqa: E402
 from . import unit01  # noqa: E402
 from . import unit02  # noqa: E402

@@ -64,7 +64,6 @@ at Np = 80 the sparse one is 2 to 3 times faster (``benchmarks/landing.py`` meas
 from __future__ import annotations
 
 import dataclasses
-
 import time
 from dataclasses import dataclass, field
 

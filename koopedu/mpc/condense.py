@@ -124,8 +124,13 @@ def output_prediction_matrices(Abar, Bbar, Cy, horizon: int) -> tuple[np.ndarray
     N = Abar.shape[1]
     if Cy.shape[1] != N:
         raise ShapeError(f"`Cy` must have shape (p, {N}), found {Cy.shape}")
-    Cbar = np.kron(np.eye(Np + 1), Cy)
-    return Cbar @ Abar, Cbar @ Bbar
+    # Cbar is block diagonal: apply Cy to each block row of Abar and Bbar instead of
+    # forming the ((Np+1) p, (Np+1) N) matrix (Np times less work, same numbers).
+    rows = (Np + 1) * Cy.shape[0]
+    Ay = np.einsum("pn,knc->kpc", Cy, Abar.reshape(Np + 1, N, N)).reshape(rows, N)
+    By = np.einsum("pn,knc->kpc", Cy, Bbar.reshape(Np + 1, N, Bbar.shape[1])).reshape(
+        rows, Bbar.shape[1])
+    return Ay, By
 
 
 def stack_weights(Q, R, QN, horizon: int) -> tuple[np.ndarray, np.ndarray]:

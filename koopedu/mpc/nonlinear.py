@@ -181,8 +181,12 @@ class NonlinearMPC:
         t0 = time.perf_counter()
         x0 = self.initial_state(x0)
         ref = reference_matrix(y_ref, self.p, self.Np)
+        X = None                    # predicted states, if the solver already has them
         if self.method == "ipopt":
             U, slack, status, ok, iters = self._solve_ipopt(x0, ref)
+            if ok:                  # multiple shooting: the states are decision variables
+                X = self._warm["w"][:self.n * (self.Np + 1)].reshape(self.n, self.Np + 1,
+                                                                     order="F")
         else:
             U, slack, status, ok, iters = self._solve_slsqp(x0, ref)
         if ok:
@@ -196,7 +200,9 @@ class NonlinearMPC:
             self._warm = None
         if not ok:
             slack = np.full(self.n_slack, np.nan)
-        if np.all(np.isfinite(U)):
+        if X is not None:
+            Y = X[self.output]
+        elif np.all(np.isfinite(U)):
             Y = self.system.simulate(x0, U, self.dt)[self.output]
         else:
             Y = np.full((self.p, self.Np + 1), np.nan)
