@@ -5,7 +5,7 @@ Data flows one way (DESIGN.md): system -> signals -> collect -> Snapshots -> lif
 edmd -> KoopmanPredictor -> KoopmanMPC -> closed_loop -> Run -> metrics and plots.
 """
 
-from . import signals
+from . import checks, experiments, landing, mpc, plotting, signals
 from ._validation import ShapeError
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
@@ -19,21 +19,36 @@ from .lifting import (
     TrigLift,
     select_centers,
 )
-from .metrics import rmse, rrmse
-from .systems import CartPendulum, ControlSystem, PendulumParams, SlowManifold, VanDerPol, ops
-
-# --- control (mpc/, loop.py) ---
-from . import mpc
 from .loop import Run, closed_loop
+from .metrics import rmse, rrmse
 from .mpc import KoopmanMPC, MPCFailure, MPCSolution, NonlinearMPC, SparseMPC
+from .systems import (
+    CartPendulum,
+    ControlSystem,
+    LanderParams,
+    PendulumParams,
+    PlanarLander,
+    SlowManifold,
+    VanDerPol,
+    VerticalLander,
+    ops,
+)
 
-# --- landing (systems/lander.py, landing/) ---
-from . import landing
-from .systems.lander import LanderParams, PlanarLander, VerticalLander
-
-# --- course (checks/, plotting.py) ---
-from . import checks
-from . import plotting  # the notebooks' figures: ke.plotting.<name>
-from . import experiments  # unit 03's pendulum experiment, reused by units 04-06
+__all__ = [
+    # modules: signals, the control layer, landing, the course's checks and figures, and
+    # unit 03's pendulum experiment (reused by units 04-06)
+    "signals", "mpc", "landing", "checks", "plotting", "experiments", "ops",
+    # systems
+    "ControlSystem", "CartPendulum", "PendulumParams", "VanDerPol", "SlowManifold",
+    "LanderParams", "VerticalLander", "PlanarLander",
+    # data, lifting, EDMD, metrics
+    "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
+    "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
+    "SpectralWarning", "local_linearization", "rmse", "rrmse",
+    # control
+    "KoopmanMPC", "SparseMPC", "NonlinearMPC", "MPCSolution", "MPCFailure", "closed_loop", "Run",
+    # errors
+    "ShapeError",
+]
 
 __version__ = "0.1.0"

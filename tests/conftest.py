@@ -19,9 +19,6 @@ import pytest
 os.environ["MPLBACKEND"] = "Agg"
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
-# One BLAS thread per process (inherited by nbval's kernels): loops of small matrix
-# products (free runs, MPC steps) are 5-10x slower when OpenBLAS threads fight over 2 cores.
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 @pytest.fixture(autouse=True)

@@ -5,17 +5,8 @@ with stated tolerances, prints one PASS/FAIL line per property with a hint, and 
 a :class:`CheckReport`. It says "public checks passed", never "all tests passed".
 """
 
+from . import unit00, unit01, unit02, unit03, unit04, unit05, unit06, unit07
 from ._core import Case, CheckReport, fallback, run_check
 
-__all__ = ["Case", "CheckReport", "fallback", "run_check"]
-
-# Unit modules are imported here as they are written:
-# from . import unit01, unit02, ...
-from . import unit04  # noqa: E402, F401
-from . import unit00  # noqa: E402
-from . import unit01  # noqa: E402
-from . import unit02  # noqa: E402
-from . import unit03  # noqa: E402
-from . import unit07  # noqa: E402, F401
-from . import unit05  # noqa: E402, F401
-from . import unit06  # noqa: E402, F401
+__all__ = ["Case", "CheckReport", "fallback", "run_check", "unit00", "unit01", "unit02",
+           "unit03", "unit04", "unit05", "unit06", "unit07"]

@@ -4,6 +4,8 @@
   (lossless convexification, successive convexification of drag), checked on the
   nonlinear model; :func:`bang_bang`: the exact 1-D solution (lowest, then full thrust).
   Both return a :class:`LandingPlan`.
+- :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands (data, lift, the
+  convex receding-horizon controller), and :func:`run_campaign` over dispersed starts.
 - :func:`score`: touchdown speed, miss distance, fuel, fuel gap to the optimum, success
   (a :class:`LandingReport`); :func:`dispersed_initial_states` and
   :func:`campaign_summary` for dispersion campaigns.
@@ -13,6 +15,21 @@ The plant and its run record live in :mod:`koopedu.systems.lander`
 """
 
 from ..systems.lander import EVENTS, LandingRun
+from .koopman import (
+    CampaignResult,
+    KoopmanLandingMPC,
+    LanderLift,
+    fit_landing_model,
+    fuel_from_slack,
+    horizon_schedule,
+    land,
+    landing_data,
+    landing_envelope,
+    log_mass_state,
+    optimum_for,
+    physical_state,
+    run_campaign,
+)
 from .reference import LandingPlan, bang_bang, fuel_optimal
 from .score import (
     MISS_LIMIT,
@@ -24,7 +41,14 @@ from .score import (
     score,
 )
 
-__all__ = ["EVENTS", "LandingRun", "LandingPlan", "fuel_optimal", "bang_bang",
-           "LandingReport", "score", "CampaignSummary", "campaign_summary",
-           "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT"]
-from .koopman import *  # noqa: E402, F401, F403  (Koopman MPC landing: koopman.__all__)
+__all__ = [
+    # the plant's record and the references
+    "EVENTS", "LandingRun", "LandingPlan", "fuel_optimal", "bang_bang",
+    # scoring and campaigns
+    "LandingReport", "score", "CampaignSummary", "campaign_summary",
+    "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT",
+    # the Koopman MPC lander (koopman.py)
+    "log_mass_state", "physical_state", "LanderLift", "landing_envelope", "landing_data",
+    "fit_landing_model", "horizon_schedule", "fuel_from_slack", "KoopmanLandingMPC", "land",
+    "CampaignResult", "optimum_for", "run_campaign",
+]

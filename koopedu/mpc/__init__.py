@@ -13,4 +13,5 @@ from .koopman import KoopmanMPC
 from .nonlinear import NonlinearMPC
 from .sparse import SparseMPC
 
-__all__ = ["condense", "prediction_matrices", "KoopmanMPC", "MPCFailure", "MPCSolution", "NonlinearMPC", "SparseMPC"]
+__all__ = ["condense", "prediction_matrices", "KoopmanMPC", "MPCFailure", "MPCSolution",
+           "NonlinearMPC", "SparseMPC"]
