@@ -1,0 +1,55 @@
+"""Shared pytest setup for the unit tests and for the kernels nbval starts for the notebooks.
+
+It sits at the repository root so that it applies to every run (``pytest``,
+``pytest tests/``, ``pytest notebooks/05_open_loop_mpc.ipynb``). The environment is set
+when this file is imported, before any test imports numpy or matplotlib; the kernels
+inherit it:
+
+- ``MPLBACKEND=Agg``: headless plotting;
+- one BLAS thread per process (unless already set): under ``pytest -n 2`` two workers
+  already fill two cores, and OpenBLAS's extra threads only spin (measured: the kernel
+  CPU time of unit 02 fell from 13.3 s to 6.5 s; loops of small matrix products, as in
+  free runs and MPC steps, were 5-10x slower with the threads fighting over 2 cores).
+
+At the end of a run it prints the time per notebook (the sum over its cells), slowest
+first, beside pytest's ``--durations`` list of the slowest single tests.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections import defaultdict
+
+import pytest
+
+os.environ["MPLBACKEND"] = "Agg"
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+_NOTEBOOK_SECONDS: dict[str, float] = defaultdict(float)
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Close every matplotlib figure a test opened."""
+    yield
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None:
+        plt.close("all")
+
+
+def pytest_runtest_logreport(report):
+    """Add up the time of each notebook's cells (setup, call and teardown)."""
+    path = report.nodeid.split("::", 1)[0]
+    if path.endswith(".ipynb"):
+        _NOTEBOOK_SECONDS[path] += report.duration
+
+
+def pytest_terminal_summary(terminalreporter):
+    if not _NOTEBOOK_SECONDS:
+        return
+    terminalreporter.section("time per notebook (budget: 60 s each)")
+    for path, seconds in sorted(_NOTEBOOK_SECONDS.items(), key=lambda kv: -kv[1]):
+        flag = "  OVER BUDGET" if seconds > 60 else ""
+        terminalreporter.write_line(f"{seconds:7.1f} s  {path}{flag}")
