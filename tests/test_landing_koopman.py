@@ -201,3 +201,23 @@ def test_vertical_landing(vertical_model, vertical):
     rep = ke.landing.score(run, optimum=ke.landing.bang_bang(vertical))
     assert rep.success, rep.failures
     assert rep.fuel_gap_pct <= 10.0
+
+
+def test_unit07_checks_reject_plausible_wrong_answers():
+    """The unit-07 checks pass the library's functions and fail near misses: a horizon off
+    by half a period, a hard-coded g0 = 9.81, and nan features."""
+    from koopedu.checks import unit07
+
+    assert unit07.horizon_rule(lk.horizon_schedule, verbose=False).passed
+    assert not unit07.horizon_rule(lambda n0, n: lk.horizon_schedule(n0, n) + 0.5,
+                                   verbose=False).passed
+    assert unit07.fuel_from_slack(lk.fuel_from_slack, verbose=False).passed
+    assert not unit07.fuel_from_slack(lambda s, dt, m0, isp, g0: lk.fuel_from_slack(s, dt, m0, isp),
+                                      verbose=False).passed
+
+    def nan_features(X, k_drag, beta):
+        F = lk.LanderLift(ke.PlanarLander() if X.shape[0] == 5 else ke.VerticalLander()).features(X)
+        F[-1] = np.nan
+        return F
+
+    assert not unit07.drag_features(nan_features, verbose=False).passed

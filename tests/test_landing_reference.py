@@ -167,6 +167,8 @@ def test_reference_bad_inputs():
         fuel_optimal("PlanarLander")
     with pytest.raises(ValueError, match="no bang-bang landing"):
         bang_bang(one, [100.0, -200.0, 55_000.0])  # too low to stop
+    with pytest.raises(ValueError, match="solver"):  # not read as "infeasible"
+        fuel_optimal(one, solver="CLARABELL")
 
 
 # ---------------------------------------------------------------- scoring
@@ -251,6 +253,8 @@ def test_campaign_summary_and_dispersion():
         ke.landing.campaign_summary([])
     with pytest.raises(ValueError, match="seed"):
         ke.landing.dispersed_initial_states(3, seed=-1)
+    with pytest.raises(ValueError, match="altitude"):
+        ke.landing.dispersed_initial_states(3, seed=0, lander=ke.VerticalLander(), altitude=-10.0)
 
 
 def test_landing_figures(planar_plan, vertical_bang_bang):

@@ -273,6 +273,12 @@ def test_bad_arguments_raise_value_error():
         KoopmanMPC(model, 5, path="sparse", **ok)
     with pytest.raises(ValueError, match="on_failure"):
         KoopmanMPC(model, 5, on_failure="ignore", **ok)
+    for solver in ("daqp", "osqp"):                       # DAQP alone would ignore it
+        with pytest.raises(ValueError, match="bogus"):
+            KoopmanMPC(model, 5, solver=solver, solver_options={"bogus": 1}, **ok)
+    for bad in (float("nan"), -1.0):                      # NaN must not slip past `< 0`
+        with pytest.raises(ValueError, match="soft_linear"):
+            KoopmanMPC(model, 5, y_max=1.0, soft_linear=bad, **ok)
     with pytest.raises(ValueError, match="model"):
         KoopmanMPC(object(), 5, **ok)
     with pytest.raises(TypeError):

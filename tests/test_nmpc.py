@@ -94,6 +94,8 @@ def test_nonlinear_mpc_argument_checks():
         ke.NonlinearMPC(plant, DT, 10, Q=1.0, R=1.0, u_min=1, u_max=0)
     with pytest.raises(ValueError, match="system"):
         ke.NonlinearMPC(object(), DT, 10, **KW)
+    with pytest.raises(ValueError, match="soft_linear"):
+        ke.NonlinearMPC(plant, DT, 10, y_max=1.0, soft_linear=float("nan"), **KW)
     ctrl = ke.NonlinearMPC(plant, DT, 10, **KW)
     with pytest.raises(ValueError, match="y_ref"):
         ctrl.control(np.zeros(2), np.zeros((1, 5)))

@@ -23,8 +23,8 @@ def fuel_from_slack(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 
     With zeta = ln m and zeta' = -|a| / (Isp g0), the fuel of slacks sigma_k = |a_k| held
     for dt each is m0 (1 - exp(-dt sum(sigma) / (Isp g0))). Properties: a float; equal to
-    the reference on random profiles (relative 1e-10); zero for zero thrust; not the
-    linearized m0 dt sum(sigma) / (Isp g0) (which is 5 % too high for this vehicle).
+    the reference on random profiles, dt, m0, isp and g0 (relative 1e-10); zero for zero
+    thrust; not the linearized m0 dt sum(sigma) / (Isp g0) (a few % too high here).
     """
     rng = np.random.default_rng(seed)
     p = LanderParams()
@@ -41,11 +41,14 @@ def fuel_from_slack(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
             dt = float(rng.uniform(0.1, 1.0))
             m0 = float(rng.uniform(2e4, 6e4))
             isp = float(rng.uniform(250.0, 450.0))
-            ref = _fuel_reference(s, dt, m0, isp, p.g0)
-            got = float(fn(s, dt, m0, isp, p.g0))
-            worst = max(worst, abs(got - ref) / max(ref, 1e-12))
+            g0 = float(rng.uniform(9.0, 10.0))  # so that a hard-coded 9.81 is caught
+            ref = _fuel_reference(s, dt, m0, isp, g0)
+            got = float(fn(s, dt, m0, isp, g0))
+            err = abs(got - ref) / max(ref, 1e-12)
+            worst = max(worst, err if np.isfinite(err) else np.inf)  # nan must not pass
         case("matches the reference", worst <= 1e-10,
-             f"max relative error {worst:.1e} <= 1e-10 on 5 random profiles",
+             f"max relative error {worst:.1e} <= 1e-10 on 5 random profiles (random dt, m0, "
+             "isp and g0)",
              "zeta_f = zeta_0 - dt sum(sigma) / (isp g0); the fuel is m0 - exp(zeta_f)")
         zero = float(fn(np.zeros(10), 0.5, p.m0, p.isp, p.g0))
         case("no thrust, no fuel", abs(zero) <= 1e-9, f"fuel {zero:.3g} kg for sigma = 0",
@@ -90,8 +93,9 @@ def drag_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
                  "stack 1, the d components of q v, q |v|^2 and exp(-beta h) as rows",
                  stop=True)
             err = np.max(np.abs(out - ref) / np.maximum(np.abs(ref), 1e-12), axis=1)
+            err = np.where(np.isfinite(err), err, np.inf)  # nan or inf must not pass
             names = ["1"] + [f"q v[{i}]" for i in range(d)] + ["q |v|^2", "exp(-beta h)"]
-            bad = [n for n, e in zip(names, err, strict=True) if e > 1e-10]
+            bad = [n for n, e in zip(names, err, strict=True) if not e <= 1e-10]
             case(f"values (d = {d})", not bad,
                  f"max relative error {np.max(err):.1e} <= 1e-10"
                  + (f"; wrong rows: {', '.join(bad)}" if bad else ""),
@@ -112,19 +116,25 @@ def horizon_rule(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         ref = horizon_schedule(40, 45)
         case("shape", out.shape == ref.shape, f"returned {out.shape}, expected {ref.shape}",
              "one horizon per control step k = 0 .. n_steps-1", stop=True)
-        case("integer horizons", np.all(out == np.round(out)),
-             "every entry is a whole number of periods", "use integer arithmetic")
+        whole = bool(np.all(out == np.round(out)))
+        case("integer horizons", whole,
+             "every entry is a whole number of periods" if whole
+             else f"non-integer entries, e.g. {out[out != np.round(out)][:3].tolist()}",
+             "use integer arithmetic")
         case("shrinks by one period per step", np.array_equal(out[:40], ref[:40]),
              f"first steps {out[:5].tolist()} (expected {ref[:5].tolist()})",
              "the terminal time stays fixed, so the time to go falls by dt each step")
         case("never below one period", np.array_equal(out, ref),
              f"last steps {out[-6:].tolist()} (expected {ref[-6:].tolist()})",
              "after the planned touchdown time keep a horizon of 1 (np.maximum)")
-        worst = 0
+        worst = 0.0
         for _ in range(5):
             n0, n = int(rng.integers(1, 80)), int(rng.integers(1, 100))
-            worst = max(worst, int(np.max(np.abs(np.asarray(fn(n0, n)) - horizon_schedule(n0, n)))))
-        case("random cases", worst == 0, f"max difference {worst} periods on 5 random cases",
+            got = np.asarray(fn(n0, n), dtype=float)
+            ref = horizon_schedule(n0, n)
+            worst = max(worst, float(np.max(np.abs(got - ref))) if got.shape == ref.shape
+                        else np.inf)
+        case("random cases", worst == 0.0, f"max difference {worst:g} periods on 5 random cases",
              "Np_k = max(n_start - k, 1)")
 
     return run_check("horizon_rule", body, verbose=verbose)

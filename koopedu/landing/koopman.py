@@ -16,7 +16,7 @@ The pieces, in the order the data flows (DESIGN.md):
    minimizing fuel, a *linear* cost (Acikmese and Ploen 2007).
 2. **Lift.** :class:`LanderLift` adds to xi the observables that carry the only remaining
    nonlinearity, the drag: 1 (gravity is an affine term), the drag acceleration vector
-   k rho(h) |v| v / m, its magnitude-like companion k rho(h) |v|^2 / m and the density
+   k rho(h) |v| v / m, its magnitude-like companion k rho(h) |v|^3 / m and the density
    ratio exp(-beta h). The predictor z+ = A z + B u (2.7) is then fitted by EDMD
    (:func:`koopedu.edmd`, (2.37)) from data of the true nonlinear model under random thrust
    histories over the landing envelope (:func:`landing_data`, :func:`fit_landing_model`).
@@ -56,9 +56,9 @@ The prediction can be written condensed, Z = Abar z_0 + Bbar U (2.44), built wit
 states kept as variables and the predictor as equality constraints (``form="sparse"``,
 the sparse form (2.39), the default). Both give the same optimum (a test checks it). The
 altitude and mass constraints make every row of the condensed problem dense, while the
-sparse form's KKT system is banded: at the horizons of this landing (Np <= 40) the two
-take about the same time (dense / sparse 0.7 to 1.6 in repeated runs on a loaded machine),
-at Np = 80 the sparse one is 2 to 3 times faster (``benchmarks/landing.py`` measures both).
+sparse form's KKT system is banded, so the sparse form pulls ahead as Np grows;
+``benchmarks/landing.py`` measures both (dense / sparse time ratio per Np, in the same
+process) and writes the table to ``benchmarks/results/landing.md``.
 """
 
 from __future__ import annotations
@@ -793,8 +793,10 @@ class KoopmanLandingMPC:
     def search_horizon(self, xi) -> int:
         """1-D search for the time to go: the Np (in ``horizon_range``) of least cost.
 
-        Costs J(Np) (fuel + terminal penalty) are evaluated on a coarse grid, then at every
-        Np around the best grid point. Results go to ``self.t_go_search``.
+        Costs J(Np) (fuel + terminal penalty; inf if the SOCP is not solved) are minimized
+        by an integer golden-section search over Np in [floor(t_min / dt), ceil(t_max / dt)],
+        which ends by evaluating every Np of the last bracket (at most 4). Results go to
+        ``self.t_go_search``.
         """
         lo = max(1, int(np.floor(self.horizon_range[0] / self.dt)))
         hi = max(lo + 1, int(np.ceil(self.horizon_range[1] / self.dt)))

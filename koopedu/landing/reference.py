@@ -367,6 +367,12 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
     fuel_rtol = check_positive(fuel_rtol, "fuel_rtol")
     t_f_tol = check_positive(t_f_tol, "t_f_tol")
     check_substeps = check_int(check_substeps, "check_substeps", minimum=1)
+    import cvxpy as cp
+
+    if not isinstance(solver, str) or solver.upper() not in cp.installed_solvers():
+        # else cvxpy's SolverError would be read as "infeasible" by the t_f search
+        raise ValueError(f"`solver` must be an installed CVXPY solver "
+                         f"{cp.installed_solvers()}, got {solver!r}")
     if isinstance(lander, PlanarLander):
         target = lander.reference_target if target is None else float(target)
         if not np.isfinite(target):

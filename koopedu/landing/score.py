@@ -330,7 +330,10 @@ def dispersed_initial_states(n: int, seed, *, lander=None, altitude: float = 300
     h = altitude * (1.0 + rng.uniform(-altitude_frac, altitude_frac, n))
     V = speed + rng.uniform(-speed_pm, speed_pm, n)
     if isinstance(lander, VerticalLander):
-        return np.vstack([h, -V, np.full(n, lander.params.m0)])
+        X = np.vstack([h, -V, np.full(n, lander.params.m0)])
+        for k in range(n):
+            lander.check_state(X[:, k], f"initial state {k}")
+        return X
     if not isinstance(lander, PlanarLander):
         raise ValueError(f"`lander` must be a PlanarLander or VerticalLander, got "
                          f"{type(lander).__name__}")

@@ -21,7 +21,14 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from .._validation import ShapeError, as_array, check_choice, check_int, check_positive
+from .._validation import (
+    ShapeError,
+    as_array,
+    check_choice,
+    check_int,
+    check_nonnegative,
+    check_positive,
+)
 from ._common import (
     MPCFailure,
     MPCSolution,
@@ -107,9 +114,7 @@ class _LinearMPC:
         check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
         self.soft = bool(soft)
         self.soft_weight = check_positive(soft_weight, "soft_weight")
-        self.soft_linear = float(soft_linear)
-        if self.soft_linear < 0:
-            raise ValueError(f"`soft_linear` must be >= 0, got {soft_linear!r}")
+        self.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
         self.n_slack = self.n_con if (self.soft and self.has_output_bounds) else 0
         self.on_failure = check_on_failure(on_failure)
         self.last: MPCSolution | None = None
@@ -436,6 +441,10 @@ class KoopmanMPC(_LinearMPC):
                 raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H "
                                  "positive definite? Try R > 0 or solver='osqp'.")
             if self.solver_options:
+                unknown = sorted(set(self.solver_options) - set(self._daqp.settings))
+                if unknown:                     # DAQP itself ignores unknown keys silently
+                    raise ValueError(f"`solver_options` has unknown DAQP settings {unknown}; "
+                                     f"valid keys are {sorted(self._daqp.settings)}")
                 self._daqp.settings = {**self._daqp.settings, **self.solver_options}
 
     _DAQP_STATUS = {1: "solved", 2: "solved (soft)", -1: "infeasible", -2: "cycling",

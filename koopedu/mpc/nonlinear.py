@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from .._validation import as_array, check_choice, check_int, check_positive
+from .._validation import as_array, check_choice, check_int, check_nonnegative, check_positive
 from ._common import (
     MPCFailure,
     MPCSolution,
@@ -137,9 +137,7 @@ class NonlinearMPC:
         check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
         self.soft = bool(soft)
         self.soft_weight = check_positive(soft_weight, "soft_weight")
-        self.soft_linear = float(soft_linear)
-        if self.soft_linear < 0:
-            raise ValueError(f"`soft_linear` must be >= 0, got {soft_linear!r}")
+        self.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
         self.n_slack = self.n_con if (self.soft and has_y) else 0
         self.method = check_choice(method, "method", METHODS)
         self.warm_start = bool(warm_start)

@@ -68,7 +68,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import ShapeError, as_array, check_nonnegative, check_positive
+from .._validation import ShapeError, as_array, check_int, check_nonnegative, check_positive
 from . import ops
 from .base import ControlSystem, rk4_step
 
@@ -524,6 +524,7 @@ class Lander(ControlSystem):
         integrated by RK4 with ``substeps`` steps per plan interval; no saturation, no
         events (used to check a plan). Returns X of shape (n, K+1) at the plan's times.
         """
+        substeps = check_int(substeps, "substeps", minimum=1)
         t = np.asarray(plan.t, float)
         U = np.asarray(plan.thrust, float)
         if U.shape[1] == t.size - 1:
