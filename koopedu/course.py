@@ -328,6 +328,8 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
         if cell.get("cell_type") == "code":
             cell.outputs = []
             cell.execution_count = None
+        elif cell.get("metadata", {}).get("nbgrader", {}).get("solution"):
+            cell.pop("attachments", None)             # an attached image can be an answer too
         cell.metadata.pop("execution", None)          # nbclient timing records
         cell.metadata.pop("collapsed", None)
         cell.metadata.pop("scrolled", None)

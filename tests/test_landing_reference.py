@@ -157,6 +157,8 @@ def test_reference_bad_inputs():
         fuel_optimal(one, target=100.0)
     with pytest.raises(ValueError, match="t_f_bracket"):
         fuel_optimal(lander, t_f_bracket=(20.0, 19.0))
+    with pytest.raises(ValueError, match="t_f_bracket"):
+        fuel_optimal(lander, t_f_bracket=(20.0,))
     with pytest.raises(ValueError, match="glide_slope_deg"):
         fuel_optimal(lander, glide_slope_deg=95.0)
     with pytest.raises(ValueError, match="VerticalLander"):

@@ -126,6 +126,20 @@ def test_markdown_answer():
     assert student.cells[0].source == "**Question.** Why?\n\nYOUR ANSWER HERE"
 
 
+def test_markdown_answer_drops_its_attachments():
+    """An image attached to a written answer (a sketch, a photo of a derivation) is
+    solution material too: the released cell has no attachments."""
+    md = new_markdown_cell("### BEGIN SOLUTION\n![sketch](attachment:sketch.png)\n"
+                           "### END SOLUTION",
+                           metadata={"nbgrader": dict(SOLUTION, grade_id="q2")})
+    md["attachments"] = {"sketch.png": {"image/png": "iVBORw0KGgo="}}
+    prompt = new_markdown_cell("![figure](attachment:fig.png)")
+    prompt["attachments"] = {"fig.png": {"image/png": "iVBORw0KGgo="}}
+    student = release_notebook(notebook(md, prompt))
+    assert "attachments" not in student.cells[0]
+    assert student.cells[1]["attachments"] == prompt["attachments"]   # not a solution cell
+
+
 def test_solution_cell_without_markers_is_replaced_whole():
     # nbgrader's rule: a solution cell without markers is replaced as a whole
     code = solution_cell("answer = 42 * compute()")

@@ -809,19 +809,21 @@ class KoopmanLandingMPC:
             return costs[n]
 
         self._reserve_on = self.reserve_in_search
-        a, b = lo, hi                      # integer golden-section search on J(Np)
-        invphi = (np.sqrt(5.0) - 1.0) / 2.0
-        while b - a > 3:
-            c = int(round(b - invphi * (b - a)))
-            e = int(round(a + invphi * (b - a)))
-            if c == e:
-                e = c + 1
-            if J(c) <= J(e):
-                b = e
-            else:
-                a = c
-        best = min(range(a, b + 1), key=J)
-        self._reserve_on = True
+        try:
+            a, b = lo, hi                  # integer golden-section search on J(Np)
+            invphi = (np.sqrt(5.0) - 1.0) / 2.0
+            while b - a > 3:
+                c = int(round(b - invphi * (b - a)))
+                e = int(round(a + invphi * (b - a)))
+                if c == e:
+                    e = c + 1
+                if J(c) <= J(e):
+                    b = e
+                else:
+                    a = c
+            best = min(range(a, b + 1), key=J)
+        finally:
+            self._reserve_on = True        # restored even if a solve raises
         if not np.isfinite(costs[best]):
             raise RuntimeError("no time to go in `horizon_range` gives a solvable landing problem")
         self.t_go_search = dict(sorted(costs.items()))

@@ -443,6 +443,8 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
             i = int(np.argmin(fuels))
             lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
         else:
+            if np.ndim(t_f_bracket) != 1 or len(t_f_bracket) != 2:
+                raise ValueError(f"`t_f_bracket` must be (low, high) in s, got {t_f_bracket!r}")
             lo, hi = (check_positive(b, "t_f_bracket") for b in t_f_bracket)
             if lo >= hi:
                 raise ValueError(f"`t_f_bracket` must be (low, high) with low < high, got "
