@@ -20,7 +20,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import ShapeError, as_array, check_choice, check_psd
+from .._validation import (
+    ShapeError,
+    as_array,
+    check_choice,
+    check_nonnegative,
+    check_positive,
+    check_psd,
+)
 
 __all__ = ["MPCSolution", "MPCFailure"]
 
@@ -166,6 +173,42 @@ def reference_matrix(y_ref, p: int, horizon: int) -> np.ndarray:
     if ref.shape[1] == 1:
         ref = np.repeat(ref, Np + 1, axis=1)
     return ref
+
+
+def set_tracking_problem(ctrl, n_rows: int, m: int, *, output, Q, R, QN, u_min, u_max,
+                         y_min, y_max, constrained, soft, soft_weight, soft_linear) -> None:
+    """Validate and store the tracking problem (3.5) that every MPC here shares.
+
+    Sets on ``ctrl``: ``output`` and ``p`` (tracked rows of the state or of C, of
+    ``n_rows``), the weights ``Q``, ``R``, ``QN`` (``QN`` defaults to ``Q``), the input box
+    ``u_min``, ``u_max`` (shape (m,)), the bounded rows ``constrained`` (default: the
+    tracked ones) with ``n_con``, ``y_min``, ``y_max``, ``has_output_bounds``, and the
+    soft-constraint settings ``soft``, ``soft_weight``, ``soft_linear``, ``n_slack``.
+    """
+    ctrl.output = row_indices(output, n_rows, "output")
+    ctrl.p = len(ctrl.output)
+    ctrl.Q = weight_matrix(Q, ctrl.p, "Q")
+    ctrl.R = weight_matrix(R, m, "R")
+    ctrl.QN = ctrl.Q.copy() if QN is None else weight_matrix(QN, ctrl.p, "QN")
+    ctrl.u_min = bound_vector(u_min, m, "u_min", -np.inf)
+    ctrl.u_max = bound_vector(u_max, m, "u_max", np.inf)
+    check_lower_upper(ctrl.u_min, ctrl.u_max, "u_min", "u_max")
+    ctrl.has_output_bounds = y_min is not None or y_max is not None
+    if ctrl.has_output_bounds:
+        ctrl.constrained = row_indices(ctrl.output if constrained is None else constrained,
+                                       n_rows, "constrained")
+    else:
+        if constrained is not None:
+            raise ValueError("`constrained` given without `y_min` or `y_max`")
+        ctrl.constrained = []
+    ctrl.n_con = len(ctrl.constrained)
+    ctrl.y_min = bound_vector(y_min, ctrl.n_con, "y_min", -np.inf)
+    ctrl.y_max = bound_vector(y_max, ctrl.n_con, "y_max", np.inf)
+    check_lower_upper(ctrl.y_min, ctrl.y_max, "y_min", "y_max")
+    ctrl.soft = bool(soft)
+    ctrl.soft_weight = check_positive(soft_weight, "soft_weight")
+    ctrl.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
+    ctrl.n_slack = ctrl.n_con if (ctrl.soft and ctrl.has_output_bounds) else 0
 
 
 def check_on_failure(on_failure: str) -> str:

@@ -26,20 +26,15 @@ from .._validation import (
     as_array,
     check_choice,
     check_int,
-    check_nonnegative,
-    check_positive,
 )
 from ._common import (
     MPCFailure,
     MPCSolution,
-    bound_vector,
-    check_lower_upper,
     check_on_failure,
     fallback_sequence,
     reference_matrix,
-    row_indices,
+    set_tracking_problem,
     tracking_cost,
-    weight_matrix,
 )
 from .condense import (
     condensed_cost,
@@ -90,32 +85,12 @@ class _LinearMPC:
         self.A, self.B, self.C, self.lift = A, B, C, lift
         self.N, self.m = B.shape
         self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
-        self.output = row_indices(output, C.shape[0], "output")
-        self.p = len(self.output)
+        set_tracking_problem(self, C.shape[0], self.m, output=output, Q=Q, R=R, QN=QN,
+                             u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
+                             constrained=constrained, soft=soft, soft_weight=soft_weight,
+                             soft_linear=soft_linear)
         self.Cy = C[self.output]
-        self.Q = weight_matrix(Q, self.p, "Q")
-        self.R = weight_matrix(R, self.m, "R")
-        self.QN = self.Q.copy() if QN is None else weight_matrix(QN, self.p, "QN")
-        self.u_min = bound_vector(u_min, self.m, "u_min", -np.inf)
-        self.u_max = bound_vector(u_max, self.m, "u_max", np.inf)
-        check_lower_upper(self.u_min, self.u_max, "u_min", "u_max")
-        self.has_output_bounds = y_min is not None or y_max is not None
-        if self.has_output_bounds:
-            self.constrained = row_indices(self.output if constrained is None else constrained,
-                                           C.shape[0], "constrained")
-        else:
-            if constrained is not None:
-                raise ValueError("`constrained` given without `y_min` or `y_max`")
-            self.constrained = []
-        self.n_con = len(self.constrained)
         self.Cc = C[self.constrained] if self.constrained else np.zeros((0, self.N))
-        self.y_min = bound_vector(y_min, self.n_con, "y_min", -np.inf)
-        self.y_max = bound_vector(y_max, self.n_con, "y_max", np.inf)
-        check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
-        self.soft = bool(soft)
-        self.soft_weight = check_positive(soft_weight, "soft_weight")
-        self.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
-        self.n_slack = self.n_con if (self.soft and self.has_output_bounds) else 0
         self.on_failure = check_on_failure(on_failure)
         self.last: MPCSolution | None = None
         self._previous_u: np.ndarray | None = None

@@ -27,18 +27,15 @@ import time
 
 import numpy as np
 
-from .._validation import as_array, check_choice, check_int, check_nonnegative, check_positive
+from .._validation import as_array, check_choice, check_int, check_positive
 from ._common import (
     MPCFailure,
     MPCSolution,
-    bound_vector,
-    check_lower_upper,
     check_on_failure,
     fallback_sequence,
     reference_matrix,
-    row_indices,
+    set_tracking_problem,
     tracking_cost,
-    weight_matrix,
 )
 
 __all__ = ["NonlinearMPC"]
@@ -115,30 +112,10 @@ class NonlinearMPC:
         self.dt = check_positive(dt, "dt")
         self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
         self.n, self.m = system.n_states, system.n_inputs
-        self.output = row_indices(output, self.n, "output")
-        self.p = len(self.output)
-        self.Q = weight_matrix(Q, self.p, "Q")
-        self.R = weight_matrix(R, self.m, "R")
-        self.QN = self.Q.copy() if QN is None else weight_matrix(QN, self.p, "QN")
-        self.u_min = bound_vector(u_min, self.m, "u_min", -np.inf)
-        self.u_max = bound_vector(u_max, self.m, "u_max", np.inf)
-        check_lower_upper(self.u_min, self.u_max, "u_min", "u_max")
-        has_y = y_min is not None or y_max is not None
-        if has_y:
-            self.constrained = row_indices(self.output if constrained is None else constrained,
-                                           self.n, "constrained")
-        else:
-            if constrained is not None:
-                raise ValueError("`constrained` given without `y_min` or `y_max`")
-            self.constrained = []
-        self.n_con = len(self.constrained)
-        self.y_min = bound_vector(y_min, self.n_con, "y_min", -np.inf)
-        self.y_max = bound_vector(y_max, self.n_con, "y_max", np.inf)
-        check_lower_upper(self.y_min, self.y_max, "y_min", "y_max")
-        self.soft = bool(soft)
-        self.soft_weight = check_positive(soft_weight, "soft_weight")
-        self.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
-        self.n_slack = self.n_con if (self.soft and has_y) else 0
+        set_tracking_problem(self, self.n, self.m, output=output, Q=Q, R=R, QN=QN,
+                             u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
+                             constrained=constrained, soft=soft, soft_weight=soft_weight,
+                             soft_linear=soft_linear)
         self.method = check_choice(method, "method", METHODS)
         self.warm_start = bool(warm_start)
         if solver_options is not None and not isinstance(solver_options, dict):
