@@ -20,11 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._random import rng_from
 from ._validation import ShapeError, as_array, check_int, check_nonnegative, check_positive
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, edmd
 from .lifting import RBF_TABLE, Lift, RBFLift
-from .signals import rng_from, sinusoids, square_wave
+from .signals import sinusoids, square_wave
 from .systems import CartPendulum
 
 __all__ = ["HANGING", "pendulum_data", "pendulum_model", "pendulum_test_set",

@@ -21,8 +21,8 @@ from itertools import combinations_with_replacement
 
 import numpy as np
 
+from ._random import rng_from
 from ._validation import ShapeError, as_array, check_choice, check_int, check_positive
-from .signals import rng_from
 
 __all__ = ["RBFKind", "RBF_TABLE", "rbf", "select_centers", "Lift", "RBFLift", "TrigLift",
            "PolynomialLift", "IdentityLift", "StackedLift"]

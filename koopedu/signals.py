@@ -9,17 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._random import rng_from
 from ._validation import check_int, check_positive
 
 __all__ = ["rng_from", "time_grid", "sinusoids", "square_wave", "random_uniform", "prbs",
            "step_reference", "sine_reference"]
-
-
-def rng_from(seed) -> np.random.Generator:
-    """A ``numpy.random.Generator`` from a seed, a Generator, or None (fresh entropy)."""
-    if isinstance(seed, np.random.Generator):
-        return seed
-    return np.random.default_rng(seed)
 
 
 def time_grid(n_steps: int, dt: float) -> np.ndarray:

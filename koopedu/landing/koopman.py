@@ -70,12 +70,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sparse
 
+from .._random import rng_from
 from .._validation import ShapeError, as_array, check_int, check_nonnegative, check_positive
 from ..data import Snapshots
 from ..edmd import KoopmanPredictor, edmd
 from ..lifting import Lift
 from ..mpc.condense import prediction_matrices
-from ..signals import rng_from
 from ..systems.lander import Lander, LandingRun, PlanarLander, VerticalLander
 from .reference import fuel_optimal
 from .score import campaign_summary, score
