@@ -1,11 +1,16 @@
 """koopedu: Koopman operator theory and model predictive control, from the operator's
 definition to landing a rocket. The library under the course notebooks.
 
-Data flows one way (DESIGN.md): system -> signals -> collect -> Snapshots -> lift ->
-edmd -> KoopmanPredictor -> KoopmanMPC -> closed_loop -> Run -> metrics and plots.
+Data flows one way: system -> signals -> collect -> Snapshots -> lift -> edmd ->
+KoopmanPredictor -> KoopmanMPC -> closed_loop -> Run -> metrics and plots.
+
+``ke.plotting`` (the figures, which need matplotlib) and ``ke.checks`` (the exercise
+checks) are loaded on first use, so ``import koopedu`` imports neither them nor pyplot.
 """
 
-from . import checks, experiments, landing, mpc, plotting, signals
+import importlib
+
+from . import experiments, landing, mpc, signals
 from ._validation import ShapeError
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
@@ -52,3 +57,16 @@ __all__ = [
 ]
 
 __version__ = "0.1.0"
+
+_LAZY = ("checks", "plotting")
+
+
+def __getattr__(name: str):
+    """Import ``koopedu.plotting`` or ``koopedu.checks`` the first time it is used."""
+    if name in _LAZY:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

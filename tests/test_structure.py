@@ -15,7 +15,6 @@ import os
 import re
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import pytest
@@ -213,9 +212,11 @@ def test_course_exports_and_entry_points():
     for name in course.__all__:
         assert hasattr(course, name), f"koopedu.course lacks {name}"
     assert {"release", "release_notebook", "grade", "main", "ReleaseError"} <= set(course.__all__)
-    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))[
-        "project"]["scripts"]
-    module, _, attr = scripts["koopedu"].partition(":")
+    # the [project.scripts] entry (read as text: tomllib is Python >= 3.11 only)
+    pyproject = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
+    scripts = pyproject.split("[project.scripts]", 1)[1].split("\n[", 1)[0]
+    (target,) = re.findall(r'^koopedu\s*=\s*"([\w.:]+)"', scripts, flags=re.M)
+    module, _, attr = target.partition(":")
     assert getattr(importlib.import_module(module), attr) is course.main
 
 
