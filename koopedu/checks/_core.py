@@ -10,6 +10,7 @@ tests may still find something.
 
 from __future__ import annotations
 
+import inspect
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -129,7 +130,28 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
 
     A function that raises ``NotImplementedError`` (the stub) or any other error on the
     probe is replaced by ``reference``, and a line says so.
+
+    Parameters
+    ----------
+    student, reference : callable
+        The learner's function and koopedu's, with the same signature.
+    *probe_args, **probe_kwargs
+        The probe input, passed to ``student``.
+    name : str, optional
+        What the note calls the learner's function (default: its ``__name__``).
+
+    Raises
+    ------
+    ValueError
+        If ``student`` or ``reference`` is not callable.
+    TypeError
+        If a keyword in ``probe_kwargs`` is not a parameter of ``reference`` (a misspelt
+        option, such as ``nmae=`` for ``name=``, is the caller's error, not the learner's).
     """
+    for arg, fn in (("student", student), ("reference", reference)):
+        if not callable(fn):
+            raise ValueError(f"`{arg}` must be a function, got {type(fn).__name__}")
+    _check_keywords(reference, probe_kwargs)
     label = name or getattr(student, "__name__", "your function")
     try:
         student(*probe_args, **probe_kwargs)
@@ -138,3 +160,20 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
         print(f"note: {label} {why}; the cells below use koopedu's reference implementation.")
         return reference
     return student
+
+
+def _check_keywords(reference: Callable, probe_kwargs: dict) -> None:
+    """Raise ``TypeError`` for a probe keyword that ``reference`` does not take."""
+    try:
+        params = inspect.signature(reference).parameters.values()
+    except (TypeError, ValueError):      # a builtin without a signature: nothing to check
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return
+    known = {p.name for p in params if p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                                                  inspect.Parameter.KEYWORD_ONLY)}
+    unknown = sorted(set(probe_kwargs) - known)
+    if unknown:
+        raise TypeError(f"fallback() got unknown keyword(s) {', '.join(map(repr, unknown))}: "
+                        f"not `name` and not a parameter of the reference "
+                        f"({', '.join(sorted(known)) or 'none'})")
