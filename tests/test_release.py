@@ -421,3 +421,10 @@ def test_lab_finds_the_notebooks_or_says_why(tmp_path, capsys, monkeypatch):
     assert "`--dir`" in capsys.readouterr().err
     write_masters(tmp_path / "notebooks")
     assert course._find_notebooks(None) == tmp_path / "notebooks"
+
+
+def test_lab_falls_back_to_the_notebooks_beside_the_package(tmp_path, monkeypatch):
+    """From a folder without notebooks/, the lab opens the clone's notebooks/ (the folder
+    next to the koopedu package, two levels above koopedu/course/cli.py)."""
+    monkeypatch.chdir(tmp_path)
+    assert course._find_notebooks(None) == ROOT / "notebooks"

@@ -143,6 +143,12 @@ def test_only_the_plotting_subpackage_imports_pyplot_at_import_time():
                  and any(within(d, "matplotlib") for d in imports(name, top_level_only=True)))
     assert not bad, (f"{', '.join(bad)} import(s) matplotlib at import time: import it inside "
                      "the function that draws")
+    bad = sorted(name for name in MODULES if not within(name, "koopedu.plotting")
+                 and any(within(d, "koopedu.plotting") for d in imports(name, top_level_only=True)))
+    assert not bad, (f"{', '.join(bad)} import(s) koopedu.plotting at import time (Run.plot "
+                     "imports it inside the method)")
+    assert "koopedu.plotting" in imports("koopedu.loop")            # ... where the reader sees it
+    assert "koopedu.plotting" not in imports("koopedu.loop", top_level_only=True)
 
 
 def run_python(code: str) -> subprocess.CompletedProcess:
@@ -154,11 +160,12 @@ def run_python(code: str) -> subprocess.CompletedProcess:
 
 def test_import_koopedu_does_not_import_pyplot():
     out = run_python("import koopedu, sys; print(koopedu.__file__); "
-                     "print('matplotlib.pyplot' in sys.modules)")
+                     "print('matplotlib.pyplot' in sys.modules, 'matplotlib' in sys.modules)")
     assert out.returncode == 0, out.stderr
-    where, loaded = out.stdout.split()
+    where, pyplot, matplotlib = out.stdout.split()
     assert Path(where).resolve() == (PACKAGE / "__init__.py").resolve()
-    assert loaded == "False", "`import koopedu` imported matplotlib.pyplot"
+    assert pyplot == "False", "`import koopedu` imported matplotlib.pyplot"
+    assert matplotlib == "False", "`import koopedu` imported matplotlib"
 
 
 def test_plotting_and_checks_stay_reachable_as_attributes():
