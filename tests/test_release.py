@@ -1,4 +1,4 @@
-"""The release tool (koopedu/course.py): masters in solutions/ -> student notebooks/.
+"""The release tool (koopedu/course/): masters in solutions/ -> student notebooks/.
 
 Synthetic notebooks are built in each test; the last tests check the real repository:
 notebooks/ must be exactly what `koopedu release` produces from solutions/.

@@ -11,6 +11,9 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .._validation import check_positive
+from ._args import labelled, vector
+
 __all__ = ["plot_tracking", "plot_receding_horizon", "plot_solve_times", "plot_belief"]
 
 
@@ -43,14 +46,20 @@ def plot_tracking(runs, y_ref, dt: float, *, output: int = 0, y_bounds=None, u_b
     y_bounds, u_bounds : (lo, hi), optional
         Bounds drawn as grey dotted lines (e.g. the +-0.8 output bound, |u| <= 1).
     """
+    runs = labelled(runs, "runs", "Run or (x, u)")
+    dt = check_positive(dt, "dt")
     y_ref = np.asarray(y_ref, dtype=float).reshape(-1)
+    xus = {label: _xu(run) for label, run in runs.items()}
+    for label, (x, _) in xus.items():
+        if not -x.shape[0] <= output < x.shape[0]:
+            raise ValueError(f"`output` must be a row of x ({x.shape[0]} states in run "
+                             f"{label!r}), got {output}")
     fig, (ax, axu) = plt.subplots(2, 1, figsize=(7.2, 4.8), sharex=True,
                                   gridspec_kw={"height_ratios": [2, 1]})
     ax.plot(np.arange(y_ref.size) * dt, y_ref, color="tab:red", lw=1.6, label="reference")
     colors = ["tab:blue", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
     styles = ["-", "--", "-.", ":", (0, (5, 1))]
-    for i, (label, run) in enumerate(dict(runs).items()):
-        x, u = _xu(run)
+    for i, (label, (x, u)) in enumerate(xus.items()):
         c, ls = colors[i % len(colors)], styles[i % len(styles)]
         ax.plot(np.arange(x.shape[1]) * dt, x[output], color=c, ls=ls, lw=1.4, label=label)
         axu.step(np.arange(u.shape[1]) * dt, u[0], where="post", color=c, ls=ls, lw=1.1,
@@ -85,12 +94,14 @@ def plot_receding_horizon(y, plans, y_ref, dt: float, *, ylabel="cart position x
     y_ref : array, shape (T,) or (1, T)
     dt : float
     """
+    plans = labelled(plans, "plans", "planned outputs (Np+1,)", allow_empty=True)
+    dt = check_positive(dt, "dt")
     y = np.asarray(y, dtype=float).reshape(-1)
     y_ref = np.asarray(y_ref, dtype=float).reshape(-1)
     fig, ax = plt.subplots(figsize=(7.2, 3.6))
     ax.plot(np.arange(y_ref.size) * dt, y_ref, color="tab:red", lw=1.4, label="reference")
     ax.plot(np.arange(y.size) * dt, y, "k-", lw=2.0, label="realized (u_0 of each plan)")
-    for i, (k, yp) in enumerate(sorted(dict(plans).items())):
+    for i, (k, yp) in enumerate(sorted(plans.items())):
         yp = np.asarray(yp, dtype=float).reshape(-1)
         ax.plot((k + np.arange(yp.size)) * dt, yp, "--", color=f"C{i % 10}", lw=1.2,
                 label="plan made at t = %.2f s" % (k * dt) if i < 6 else None)
@@ -115,9 +126,10 @@ def plot_solve_times(n_values, times, *, xlabel="lift dimension N", ylabel="time
         Seconds per solve by label, e.g. ``{"dense (2.42)": t_dense, "sparse (2.39)": t_sp}``;
         NaN entries (not measured) are skipped.
     """
-    n_values = np.asarray(n_values, dtype=float)
+    times = labelled(times, "times", "seconds per solve (k,)")
+    n_values = vector(n_values, "n_values")
     fig, ax = plt.subplots(figsize=(5.6, 3.8))
-    for i, (label, t) in enumerate(dict(times).items()):
+    for i, (label, t) in enumerate(times.items()):
         t = np.asarray(t, dtype=float)
         if t.shape != n_values.shape:
             raise ValueError(f"`times[{label!r}]` must have shape {n_values.shape}, found {t.shape}")
@@ -145,7 +157,11 @@ def plot_belief(t, y_true, y_believed, y_ref=None, *, ylabel="cart position x [m
         The plant's output and the controller's own estimate C z of it.
     y_ref : array, shape (T,), optional
     """
-    t = np.asarray(t, dtype=float)
+    t = vector(t, "t")
+    for name, y in (("y_true", y_true), ("y_believed", y_believed)):
+        if np.size(y) < t.size:
+            raise ValueError(f"`{name}` must have an entry per time in `t` ({t.size}), found "
+                             f"{np.size(y)}")
     fig, (ax, axe) = plt.subplots(2, 1, figsize=(7.2, 4.4), sharex=True,
                                   gridspec_kw={"height_ratios": [2, 1]})
     if y_ref is not None:

@@ -11,6 +11,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._args import labelled, vector
+
 __all__ = ["plot_eigenvalues", "plot_spectra", "plot_free_run", "plot_rbf_kernels", "plot_error_vs_n", "plot_angle_range"]
 
 
@@ -24,11 +26,12 @@ def plot_eigenvalues(eigs, *, title="eigenvalues and the unit circle", zoom=None
     zoom : (re_min, re_max, im_min, im_max), optional
         Axis limits; default shows the whole unit circle.
     """
+    eigs = labelled(eigs, "eigs", "array of eigenvalues")
     markers = ["o", "x", "+", "s", "^", "d"]
     fig, ax = plt.subplots(figsize=(4.8, 4.6))
     th = np.linspace(0, 2 * np.pi, 400)
     ax.plot(np.cos(th), np.sin(th), "-", color="0.6", lw=1, label="unit circle")
-    for i, (key, ev) in enumerate(dict(eigs).items()):
+    for i, (key, ev) in enumerate(eigs.items()):
         ev = np.asarray(ev, dtype=complex).ravel()
         mk, col = markers[i % len(markers)], f"C{i}"
         if mk in ("x", "+"):
@@ -67,8 +70,7 @@ def plot_spectra(eigs: dict, *, max_radius: float | None = None):
     max_radius : float, optional
         Axis half-width; defaults to the largest modulus shown (at least 1.1).
     """
-    if not eigs:
-        raise ValueError("`eigs` must hold at least one set of eigenvalues")
+    eigs = labelled(eigs, "eigs", "array of eigenvalues")
     fig, axes = plt.subplots(1, len(eigs), figsize=(3.6 * len(eigs), 3.6), squeeze=False)
     phi = np.linspace(0.0, 2 * np.pi, 400)
     for ax, (name, ev) in zip(axes[0], eigs.items(), strict=True):
@@ -111,6 +113,8 @@ def plot_free_run(t, X_true, predictions: dict, *, states=(0, 2), labels=None, t
     X_true = np.asarray(X_true, dtype=float)
     if X_true.ndim != 2 or X_true.shape[1] != t.shape[0]:
         raise ValueError(f"`X_true` must have shape (n, {t.shape[0]}), found {X_true.shape}")
+    predictions = labelled(predictions, "predictions", "predicted trajectory (n, T+1)",
+                           allow_empty=True)
     names = ["x [m]", "x_dot [m/s]", "theta [rad]", "theta_dot [rad/s]"]
     labels = list(labels) if labels is not None else [
         names[i] if X_true.shape[0] == 4 else f"x{i + 1}" for i in states]
@@ -192,6 +196,9 @@ def plot_error_vs_n(n_values, ours, theirs=None, *, ylabel="average error [%]",
     theirs : array, shape (k,), optional
         Published values at the same ``n_values``.
     """
+    n_values = vector(n_values, "n_values")
+    ours = vector(ours, "ours", n_values.size)
+    theirs = None if theirs is None else vector(theirs, "theirs", n_values.size)
     fig, ax = plt.subplots(figsize=(5.2, 3.6))
     ax.plot(n_values, ours, "o-", label=ours_label)
     if theirs is not None:

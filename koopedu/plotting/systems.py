@@ -10,6 +10,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .._validation import check_int, check_positive
+
 __all__ = ["cart_pendulum_animation", "plot_states", "phase_portrait", "plot_convergence"]
 
 
@@ -37,6 +39,7 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
     X = np.asarray(X, dtype=float)
     if X.ndim != 2 or X.shape[0] != 4:
         raise ValueError(f"`X` must have shape (4, T+1), found {X.shape}")
+    dt = check_positive(dt, "dt")
     if not (isinstance(n_frames, (int, np.integer)) and n_frames >= 2):
         raise ValueError(f"`n_frames` must be an integer >= 2, got {n_frames!r}")
     idx = np.unique(np.linspace(0, X.shape[1] - 1, n_frames).round().astype(int))
@@ -93,6 +96,7 @@ def plot_states(X, dt: float, *, names=None, preds=None, title=None, t_label="ti
     X = np.asarray(X, dtype=float)
     if X.ndim != 2:
         raise ValueError(f"`X` must have shape (n, T+1), found {X.shape}")
+    dt = check_positive(dt, "dt")
     n = X.shape[0]
     names = list(names) if names is not None else [f"x{i + 1}" for i in range(n)]
     if len(names) != n:
@@ -138,6 +142,7 @@ def phase_portrait(step, trajectories=None, *, bounds=((-1.0, 1.0), (-1.0, 1.0))
     curves : dict of str to (x1, x2) arrays, optional
         Extra labelled curves, e.g. an invariant manifold.
     """
+    grid = check_int(grid, "grid", minimum=2)
     (a, b), (c, d) = bounds
     g1, g2 = np.meshgrid(np.linspace(a, b, grid), np.linspace(c, d, grid))
     P = np.vstack([g1.ravel(), g2.ravel()])
@@ -181,6 +186,8 @@ def plot_convergence(dts, errors, *, orders=(4,), title="convergence of the inte
     if dts.shape != errors.shape or dts.ndim != 1:
         raise ValueError(f"`dts` and `errors` must be 1-D of equal length, found {dts.shape}, "
                          f"{errors.shape}")
+    if not np.all(dts > 0):
+        raise ValueError(f"`dts` must be positive step sizes, got {dts}")
     fig, ax = plt.subplots(figsize=(5.0, 3.6))
     ax.loglog(dts, errors, "o-", label=label)
     for p in orders:
