@@ -14,8 +14,8 @@ def labelled(value, name: str, what: str, *, allow_empty: bool = False) -> dict:
     """``value`` as a dict label -> data, raising unless it is a mapping (non-empty unless
     ``allow_empty``); ``what`` says what the values are, for the message."""
     if not isinstance(value, Mapping):
-        raise ValueError(f"`{name}` must be a dict of label -> {what}, e.g. "
-                         f"{{'EDMD': ...}}, got {type(value).__name__}")
+        raise ValueError(f"`{name}` must be a dict of label -> {what}, got "
+                         f"{type(value).__name__}")
     if not value and not allow_empty:
         raise ValueError(f"`{name}` must hold at least one {what}")
     return dict(value)
