@@ -187,6 +187,17 @@ def test_plotting_and_checks_stay_reachable_as_attributes():
 # --------------------------------------------------------------------------- public names
 
 
+@pytest.mark.parametrize("name", [n for n in MODULES if n.count(".") >= 2], ids=str)
+def test_no_public_name_shadows_a_module(name):
+    """``import koopedu.course.release as r`` gave the function ``release`` once the package
+    re-exported it: a module must not share its name with something its package exports."""
+    package, _, leaf = name.rpartition(".")
+    module = importlib.import_module(name)
+    assert getattr(importlib.import_module(package), leaf) is module, (
+        f"{package}.{leaf} is not the module {name}: rename the module (e.g. {leaf}ing.py) or "
+        "the name its package exports")
+
+
 def used_plotting_names() -> set[str]:
     files = [*ROOT.glob("solutions/*.ipynb"), *ROOT.glob("tests/*.py"),
              *ROOT.glob("benchmarks/*.py"), *ROOT.glob("course/*.md"), *PACKAGE.rglob("*.py")]

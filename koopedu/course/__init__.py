@@ -27,7 +27,7 @@ text may survive in the student notebook unless the master also has it outside a
 region (see :func:`trivial_line`).
 
 The modules: :mod:`~koopedu.course.markers` (the markers and :class:`ReleaseError`),
-:mod:`~koopedu.course.release` (one notebook, a folder), :mod:`~koopedu.course.grade`
+:mod:`~koopedu.course.releasing` (one notebook, a folder), :mod:`~koopedu.course.grading`
 (hidden tests in a fresh kernel), :mod:`~koopedu.course.cli` (the command below). Every
 public name is importable from ``koopedu.course``.
 
@@ -39,7 +39,7 @@ Command line (console script ``koopedu``, or ``python -m koopedu.course``)::
 """
 
 from .cli import _find_notebooks, main  # noqa: F401 - the lab's folder search, for tests
-from .grade import GradeReport, grade
+from .grading import GradeReport, grade
 from .markers import (
     BEGIN_HIDDEN,
     BEGIN_SOLUTION,
@@ -53,7 +53,7 @@ from .markers import (
     ReleaseError,
     trivial_line,
 )
-from .release import ReleaseReport, notebook_text, release, release_notebook
+from .releasing import ReleaseReport, notebook_text, release, release_notebook
 
 __all__ = [
     "BEGIN_SOLUTION",

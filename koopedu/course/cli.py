@@ -13,9 +13,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .grade import grade
+from .grading import grade
 from .markers import MASTER_PATTERN, ReleaseError
-from .release import release
+from .releasing import release
 
 __all__ = ["main"]
 
