@@ -22,6 +22,8 @@ def test_fallback_keeps_a_working_function_and_replaces_a_stub(capsys):
         return scale * np.asarray(x)
 
     assert fallback(mine, reference, np.ones(3)) is mine
+    assert capsys.readouterr().out == "note: the cells below use your mine.\n"
+    assert fallback(mine, reference, np.ones(3), verbose=False) is mine
     assert capsys.readouterr().out == ""
     assert fallback(stub, reference, np.ones(3), scale=3.0) is reference
     assert "stub is not done yet" in capsys.readouterr().out

@@ -13,7 +13,10 @@ from __future__ import annotations
 import inspect
 import traceback
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
+
+from .._grading import ReferenceBlocked, blocked, unwrap
 
 __all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done"]
 
@@ -87,13 +90,27 @@ def not_done(exc: BaseException) -> bool:
 
 
 def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
-              verbose: bool = True) -> CheckReport:
+              verbose: bool = True, blocks: str | None = None) -> CheckReport:
     """Run a check body and collect its cases into a report (printed if ``verbose``).
 
     ``body(case)`` calls ``case(name, passed, message="", hint="", stop=False)`` once per
     property. An exception escaping the body becomes a failed case: a
-    ``NotImplementedError`` says the exercise is not done yet; any other error shows its
-    type and message.
+    ``NotImplementedError`` says the exercise is not done yet; a
+    :class:`~koopedu._grading.ReferenceBlocked` says the learner's code called the
+    library's own answer; any other error shows its type and message.
+
+    Parameters
+    ----------
+    exercise : str
+        The exercise's name, as the report prints it.
+    body : callable
+        ``body(case)``, the checked properties.
+    verbose : bool
+        Print the report.
+    blocks : str, optional
+        The exercise id ``"unitNN.name"`` whose library references
+        (:func:`koopedu._grading.reference_for`) are refused to the learner's code while
+        the body runs, so that a submission that only wraps them fails.
     """
     report = CheckReport(exercise)
 
@@ -102,10 +119,16 @@ def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
         if stop and not passed:
             raise _Stop
 
+    guard = blocked(blocks) if blocks is not None else nullcontext()
     try:
-        body(case)
+        with guard:
+            body(case)
     except _Stop:
         pass
+    except ReferenceBlocked as exc:
+        report.cases.append(Case("your function is your own", False, str(exc),
+                                 "write the computation with numpy (and the helpers the "
+                                 "exercise names) instead of calling koopedu's version"))
     except Exception as exc:  # noqa: BLE001 - every learner error becomes a failed case
         if not_done(exc):
             report.cases.append(Case("your function runs", False, "it raises NotImplementedError",
@@ -121,14 +144,15 @@ def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
 
 
 def fallback(student: Callable, reference: Callable, *probe_args, name: str | None = None,
-             **probe_kwargs) -> Callable:
+             verbose: bool = True, **probe_kwargs) -> Callable:
     """Return the learner's function if it runs on a probe input, else the reference.
 
     Later cells call this so that a notebook keeps running with an exercise left undone::
 
         rbf = ke.checks.fallback(my_rbf, ke.RBF_TABLE["gauss"], np.ones(3), 1.0)
 
-    A function that raises ``NotImplementedError`` (the stub) or any other error on the
+    The note it prints says whose implementation is in use. A function that raises
+    ``NotImplementedError`` (the stub) or any other error on the
     probe is replaced by ``reference``, and a line says so.
 
     Parameters
@@ -139,6 +163,8 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
         The probe input, passed to ``student``.
     name : str, optional
         What the note calls the learner's function (default: its ``__name__``).
+    verbose : bool
+        Print which implementation the cells below use (yours or koopedu's).
 
     Raises
     ------
@@ -157,8 +183,12 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
         student(*probe_args, **probe_kwargs)
     except Exception as exc:  # noqa: BLE001
         why = "is not done yet" if not_done(exc) else f"raised {type(exc).__name__}: {exc}"
-        print(f"note: {label} {why}; the cells below use koopedu's reference implementation.")
-        return reference
+        if verbose:
+            print(f"note: {label} {why}; the cells below use koopedu's reference "
+                  "implementation.")
+        return unwrap(reference)
+    if verbose:
+        print(f"note: the cells below use your {label}.")
     return student
 
 
