@@ -71,3 +71,21 @@ def test_run_check_reports_cases_and_learner_errors(capsys):
     assert not report and report.cases[-1].message == "it raises NotImplementedError"
     assert run_check("ex", lambda case: case("a", True), verbose=False).passed
     assert not run_check("ex", lambda case: None, verbose=False).passed  # no case: not passed
+
+
+def test_expect_notes_a_number_outside_its_band_and_raises_only_when_strict(capsys,
+                                                                             monkeypatch):
+    from koopedu.checks import expect
+
+    monkeypatch.delenv("KOOPEDU_STRICT", raising=False)
+    assert expect(5.0, 1, 10, what="x") is True
+    assert capsys.readouterr().out == ""
+    assert expect(50.0, 1, 10, what="free-run error", why="a smaller data set") is False
+    out = capsys.readouterr().out
+    assert "free-run error = 50 is outside its band [1, 10]" in out
+    assert "a smaller data set" in out
+    monkeypatch.setenv("KOOPEDU_STRICT", "1")
+    with pytest.raises(AssertionError, match="free-run error"):
+        expect(50.0, 1, 10, what="free-run error")
+    with pytest.raises(ValueError, match="`low`"):
+        expect(1.0, 2, 1, what="x")

@@ -6,7 +6,7 @@ a :class:`CheckReport`. It says "public checks passed", never "all tests passed"
 """
 
 from . import unit00, unit01, unit02, unit03, unit04, unit05, unit06, unit07
-from ._core import Case, CheckReport, fallback, run_check
+from ._core import Case, CheckReport, expect, fallback, run_check, strict
 
-__all__ = ["Case", "CheckReport", "fallback", "run_check", "unit00", "unit01", "unit02",
+__all__ = ["Case", "CheckReport", "expect", "fallback", "run_check", "strict", "unit00", "unit01", "unit02",
            "unit03", "unit04", "unit05", "unit06", "unit07"]

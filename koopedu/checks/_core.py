@@ -11,6 +11,7 @@ tests may still find something.
 from __future__ import annotations
 
 import inspect
+import os
 import traceback
 from collections.abc import Callable
 from contextlib import nullcontext
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 
 from .._grading import ReferenceBlocked, blocked, unwrap
 
-__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done"]
+__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict"]
 
 PASS, FAIL = "PASS", "FAIL"
 
@@ -207,3 +208,47 @@ def _check_keywords(reference: Callable, probe_kwargs: dict) -> None:
         raise TypeError(f"fallback() got unknown keyword(s) {', '.join(map(repr, unknown))}: "
                         f"not `name` and not a parameter of the reference "
                         f"({', '.join(sorted(known)) or 'none'})")
+
+
+def strict() -> bool:
+    """True when reproduced numbers must stay in their bands (``KOOPEDU_STRICT=1``, which
+    the test suite sets so that CI fails on drift); False for a learner exploring."""
+    return os.environ.get("KOOPEDU_STRICT", "") not in ("", "0")
+
+
+def expect(value, low: float, high: float, *, what: str, why: str = "") -> bool:
+    """Say whether a reproduced number is in its band, without stopping a learner.
+
+    A notebook cell that reproduces a number (a table entry, a fuel gap) calls this instead
+    of ``assert``: in the band it returns True quietly; outside it prints a note naming the
+    number, its value, the band and what may have moved it (``why``), and returns False. Under
+    the test suite (``KOOPEDU_STRICT=1``) it raises ``AssertionError`` instead, so CI still
+    fails when a number drifts.
+
+    Parameters
+    ----------
+    value : float
+        The number the cell computed.
+    low, high : float
+        The band it is expected in (inclusive); ``-inf``/``inf`` for a one-sided band.
+    what : str
+        What the number is ("Koopman rRMSE over 3 s, %").
+    why : str
+        What usually moves it (a changed seed, a smaller data set, ...).
+
+    Examples
+    --------
+    >>> expect(24.9, 15, 30, what="free-run error [%]")
+    True
+    """
+    v = float(value)
+    if not (low <= high):
+        raise ValueError(f"`low` = {low} must not exceed `high` = {high}")
+    if low <= v <= high:
+        return True
+    message = f"{what} = {v:.4g} is outside its band [{low:g}, {high:g}]"
+    if strict():
+        raise AssertionError(message)
+    print(f"note: {message}." + (f" {why}" if why else "")
+          + " (Expected if you changed a seed, a size or a setting above.)")
+    return False
