@@ -151,3 +151,228 @@ def test_closed_loop_argument_checks():
         ke.closed_loop(plant, mpc, np.zeros(2), np.zeros((1, 10)), 5, 0.01, progress=False)
     with pytest.raises(ValueError, match="controller"):
         ke.closed_loop(plant, object(), np.zeros(2), np.zeros((1, 10)), 5, DT, progress=False)
+
+
+# ---------------------------------------------------------------- plants with events
+VAC = ke.LanderParams(rho0=0.0, planet_radius=np.inf, thrust_min=0.0)  # no air, constant g
+
+
+class Policy:
+    """The smallest controller with the feedback protocol: u = policy(x), no reference."""
+
+    def __init__(self, policy):
+        self.policy, self.last, self.resets = policy, None, []
+
+    def reset(self, x0):
+        self.resets.append(np.array(x0))
+        self.last = None
+
+    def control(self, x, y_ref):
+        assert y_ref is None
+        u = np.atleast_1d(np.asarray(self.policy(x), float))
+        self.last = ke.MPCSolution(u=u[:, None], y_pred=np.zeros((0, 2)), status="policy",
+                                   ok=True, solve_time=0.0)
+        return u
+
+
+def test_closed_loop_flies_a_lander_to_the_exact_touchdown():
+    """Free fall in vacuum: touchdown at t* = (v0 + sqrt(v0^2 + 2 g h0)) / g with speed
+    sqrt(v0^2 + 2 g h0); the loop stops there, with a shorter last interval."""
+    one = ke.VerticalLander(VAC)
+    h0, v0, g = 1000.0, -50.0, 9.81
+    ctrl = Policy(lambda x: [0.0])
+    run = ke.closed_loop(one, ctrl, [h0, v0, 55_000.0], None, 100, 0.7, progress=False)
+    t_td = (v0 + np.sqrt(v0**2 + 2 * g * h0)) / g
+    assert run.event == "touchdown" and run.n_steps == int(np.ceil(t_td / 0.7))
+    assert run.t[-1] == pytest.approx(t_td, rel=1e-10)
+    np.testing.assert_allclose(np.diff(run.t)[:-1], 0.7, rtol=1e-12)
+    assert 0 < run.t[-1] - run.t[-2] < 0.7
+    assert run.x[0, -1] == 0.0 and run.fuel_used == 0.0 and not run.empty_tank
+    assert run.touchdown_speed == pytest.approx(np.sqrt(v0**2 + 2 * g * h0), rel=1e-10)
+    assert run.kind == "vertical" and run.miss == 0.0 and run.t_f == run.t[-1]
+    assert run.status == ["policy"] * run.n_steps and run.ok.all()
+    assert run.y_ref.shape == (0, run.n_steps + 1) and run.output == []
+    np.testing.assert_array_equal(ctrl.resets[0], [h0, v0, 55_000.0])
+    assert run.info["events"] == [(run.n_steps - 1, run.t[-1], "touchdown")]
+
+
+def test_closed_loop_on_a_lander_is_simulate_until_touchdown():
+    """The two loops over `advance` give the same run (planar, thrust saturated)."""
+    lander = ke.PlanarLander()
+    x0 = lander.reference_initial_state()
+
+    def policy(x):
+        return [-2e4 * x[2], 8e4 * (-x[3] - 0.05 * x[1]) + 9.81 * x[4]]
+
+    run = ke.closed_loop(lander, Policy(policy), x0, None, 400, 0.1, progress=False)
+    ref = lander.simulate_until_touchdown(x0, lambda t, x: policy(x), 0.1, t_max=40.0,
+                                          stop_on_empty_tank=True)
+    assert run.event == ref.event and run.n_steps == ref.n_steps
+    np.testing.assert_array_equal(run.x, ref.x)
+    np.testing.assert_array_equal(run.u, ref.u)
+    np.testing.assert_allclose(run.t, ref.t, rtol=1e-12)
+    assert run.target == ref.target == 1000.0 and run.miss == ref.miss
+    report = ke.landing.score(run)
+    assert report.event == run.event and report.fuel == run.fuel_used
+
+
+def test_closed_loop_stops_on_the_events_asked_for():
+    p = VAC.replace(m0=49_100.0)  # 100 kg of fuel
+    one = ke.VerticalLander(p)
+    x0 = [2000.0, 0.0, 49_100.0]
+    full = Policy(lambda x: [p.thrust_max])
+    dry = ke.closed_loop(one, full, x0, None, 1000, 0.1, progress=False)
+    assert dry.event == "empty_tank" and dry.empty_tank and dry.x[0, -1] > 0
+    assert dry.x[2, -1] == pytest.approx(p.m_dry, rel=1e-12)
+    flown = ke.closed_loop(one, full, x0, None, 1000, 0.1, stop_on="touchdown", progress=False)
+    ref = one.simulate_until_touchdown(x0, lambda t, x: [p.thrust_max], 0.1, t_max=100.0)
+    assert flown.event == "touchdown" and flown.empty_tank
+    np.testing.assert_array_equal(flown.x, ref.x)
+    assert [e for _, _, e in flown.info["events"]] == ["empty_tank", "touchdown"]
+    short = ke.closed_loop(one, full, x0, None, 3, 0.1, progress=False)
+    assert short.event == "timeout" and short.n_steps == 3 and short.t[-1] == pytest.approx(0.3)
+    with pytest.raises(ValueError, match="touchdown"):
+        ke.closed_loop(one, full, x0, None, 3, 0.1, stop_on="empty_tank", progress=False)
+    with pytest.raises(ValueError, match="crash"):
+        ke.closed_loop(one, full, x0, None, 3, 0.1, stop_on=("touchdown", "crash"),
+                       progress=False)
+    with pytest.raises(ValueError, match="stop_on"):
+        ke.closed_loop(cart(), Policy(lambda x: [0.0]), np.zeros(2), None, 3, DT,
+                       stop_on="touchdown", progress=False)
+
+
+def test_a_plant_without_events_completes():
+    run = ke.closed_loop(cart(), Policy(lambda x: [-x[0] - x[1]]), [1.0, 0.0], None, 20, DT,
+                         progress=False)
+    assert run.event == "completed" and run.n_steps == 20
+    np.testing.assert_allclose(run.t, np.arange(21) * DT)
+    assert not run.is_landing
+    with pytest.raises(AttributeError, match="landing quantity"):
+        _ = run.touchdown_speed
+    with pytest.raises(ValueError, match="lander"):
+        ke.landing.score(run)
+    with pytest.raises(ValueError, match="tracked outputs"):
+        run.rmse()
+    assert "completed" in run.summary() and "completed" in repr(run)
+
+
+class ShrinkingHorizon:
+    """A protocol controller with one tracked output and a horizon that shrinks by one each
+    step: u = 0, and a 'plan' that predicts y = x[0] constant over the window."""
+
+    def __init__(self, horizon):
+        self.horizon0 = horizon
+        self.n_outputs, self.output = 1, [0]
+        self.windows = []
+
+    def reset(self):
+        self.horizon = self.horizon0
+        self.last = None
+
+    def control(self, x, y_ref):
+        self.windows.append(np.array(y_ref))
+        y_pred = np.full((1, self.horizon + 1), x[0])
+        self.last = ke.MPCSolution(u=np.zeros((1, self.horizon)), y_pred=y_pred,
+                                   status="solved", ok=True, solve_time=0.0)
+        self.horizon = max(self.horizon - 1, 1)
+        return np.zeros(1)
+
+
+def test_a_shrinking_horizon_gets_shorter_windows_and_padded_plans():
+    ctrl = ShrinkingHorizon(4)
+    ref = np.arange(10.0)[None, :]
+    run = ke.closed_loop(cart(), ctrl, [0.5, 0.0], ref, 6, DT, progress=False)
+    assert [w.shape[1] for w in ctrl.windows] == [5, 4, 3, 2, 2, 2]
+    np.testing.assert_array_equal(ctrl.windows[2], [[2.0, 3.0, 4.0]])
+    assert run.y_pred.shape == (1, 6, 5)
+    assert np.isnan(run.y_pred[0, 1, 4]) and not np.isnan(run.y_pred[0, 1, 3])
+    np.testing.assert_array_equal(run.y_model[0, :6], run.y_pred[0, :, 0])
+    assert np.isnan(run.y_model[0, 6])      # no initial_state/output_of: no final belief
+
+
+def test_reset_is_called_with_x0_when_it_takes_an_argument():
+    ctrl = Policy(lambda x: [0.0])
+    ke.closed_loop(cart(), ctrl, [0.25, 0.0], None, 2, DT, progress=False)
+    np.testing.assert_array_equal(ctrl.resets, [[0.25, 0.0]])
+
+
+def test_open_loop_modes_name_the_missing_method():
+    for reinit in (None, 0, 5):
+        with pytest.raises(ValueError, match="initial_state"):
+            ke.closed_loop(cart(), Policy(lambda x: [0.0]), np.zeros(2), None, 3, DT,
+                           reinit_every=reinit, progress=False)
+    with pytest.raises(ValueError, match="`reset`"):
+        ke.closed_loop(cart(), object(), np.zeros(2), None, 3, DT, progress=False)
+
+    class ResetOnly:
+        def reset(self):
+            pass
+
+    with pytest.raises(ValueError, match="`control`"):
+        ke.closed_loop(cart(), ResetOnly(), np.zeros(2), None, 3, DT, progress=False)
+
+
+def test_plant_and_controller_sizes_must_agree():
+    """A 2-input controller on a 1-input plant (and the like) is named, not a numpy
+    broadcast error ten frames down."""
+    rng = np.random.default_rng(1)
+    X, U = rng.normal(size=(2, 30)), rng.normal(size=(2, 30))
+    two_inputs = ke.edmd(ke.Snapshots(X, X + DT * U, U, dt=DT), ke.IdentityLift(2))
+    mpc = ke.KoopmanMPC(two_inputs, horizon=5, Q=1.0, R=1.0, output=[0])
+    with pytest.raises(ValueError, match="n_inputs = 1") as err:
+        ke.closed_loop(cart(), mpc, np.zeros(2), [[0.0]], 3, DT, progress=False)
+    assert "controller.model.n_inputs" in str(err.value)
+    three = ke.ControlSystem(lambda x, u: ops.vstack([x[1], x[2], u[0]]), n_states=3,
+                             n_inputs=1)
+    mpc1 = ke.KoopmanMPC(exact_model(cart()), horizon=5, Q=1.0, R=1.0, output=[0])
+    with pytest.raises(ValueError, match="n_states = 3") as err:
+        ke.closed_loop(three, mpc1, np.zeros(3), [[0.0]], 3, DT, progress=False)
+    assert "controller.model.lift.n_states" in str(err.value)
+    nmpc = ke.NonlinearMPC(cart(), DT, horizon=3, Q=1.0, R=1.0, output=[0], method="slsqp")
+    with pytest.raises(ValueError, match="controller.dt"):
+        ke.closed_loop(cart(), nmpc, np.zeros(2), [[0.0]], 3, 2 * DT, progress=False)
+    with pytest.raises(ValueError, match="n_inputs = 1"):       # found only at run time
+        ke.closed_loop(cart(), Policy(lambda x: [0.0, 1.0]), np.zeros(2), None, 3, DT,
+                       progress=False)
+
+
+def test_reference_and_outputs_must_match():
+    mpc = ke.KoopmanMPC(exact_model(cart()), horizon=5, Q=1.0, R=1.0, output=[0])
+    with pytest.raises(ValueError, match="y_ref"):
+        ke.closed_loop(cart(), mpc, np.zeros(2), None, 3, DT, progress=False)
+    with pytest.raises(ValueError, match="y_ref"):
+        ke.closed_loop(cart(), Policy(lambda x: [0.0]), np.zeros(2), [[0.0]], 3, DT,
+                       progress=False)
+
+
+class _LandingProtocol:
+    """Today's KoopmanLandingMPC behind the loop's protocol (control(x, None), last)."""
+
+    def __init__(self, ctrl):
+        self.ctrl, self.target, self.dt, self.lander = ctrl, ctrl.target, ctrl.dt, ctrl.lander
+
+    def reset(self, x0):
+        self.ctrl.reset(x0)
+
+    def control(self, x, y_ref):
+        u = self.ctrl.control(x)
+        self.last = ke.MPCSolution(u=u[:, None], y_pred=np.zeros((0, self.ctrl.Np + 1)),
+                                   status=self.ctrl.statuses[-1], ok=True, solve_time=0.0)
+        return u
+
+
+def test_a_koopman_landing_through_closed_loop_is_land():
+    """`closed_loop` on the lander flies the landing controller to the same touchdown as
+    :func:`koopedu.landing.land` (both step the plant with `advance`)."""
+    from koopedu.landing import koopman as lk
+
+    one = ke.VerticalLander()
+    ctrl = lk.KoopmanLandingMPC(lk.fit_landing_model(one, dt=0.5, seed=0), one)
+    x0 = one.reference_initial_state()
+    ref = lk.land(ctrl, x0)
+    run = ke.closed_loop(one, _LandingProtocol(ctrl), x0, None, 120, ctrl.dt, progress=False)
+    assert run.event == ref.event == "touchdown"
+    np.testing.assert_allclose(run.x, ref.x, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(run.t, ref.t, rtol=1e-12)
+    assert run.touchdown_speed == pytest.approx(ref.touchdown_speed, rel=1e-6, abs=1e-9)
+    assert run.fuel_used == pytest.approx(ref.fuel_used, rel=1e-9)

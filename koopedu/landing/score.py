@@ -1,12 +1,13 @@
 """Scoring landings and dispersion campaigns (unit 07).
 
-A *run* is the :class:`~koopedu.systems.lander.LandingRun` that
-:meth:`Lander.simulate_until_touchdown` returns (any controller, given as a policy
-``thrust(t, x)``), or that a custom loop builds with ``LandingRun.from_trajectory``.
+A *run* is the one run record :class:`~koopedu.run.Run` (``LandingRun`` is the same
+class) flown on a lander: by :func:`koopedu.closed_loop` (a controller with the MPC
+protocol), by :meth:`Lander.simulate_until_touchdown` (any controller, given as a policy
+``thrust(t, x)``), or built by a custom loop with ``LandingRun.from_trajectory``.
 :func:`score` turns it into a :class:`LandingReport`; :func:`campaign_summary` turns many
 reports into a table. :func:`dispersed_initial_states` draws the campaign's initial states.
 
-Success (REFERENCES.md s.4, Wang and Song 2018): the vehicle reached the ground
+Success (the landing conditions of Wang and Song 2018): the vehicle reached the ground
 (event ``"touchdown"``), at a touchdown speed |v| <= 1 m/s, within 5 m of the pad, and the
 tank never ran dry.
 """
@@ -18,8 +19,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .._random import rng_from
 from .._validation import check_int, check_nonnegative, check_positive
-from ..systems.lander import LandingRun, PlanarLander, VerticalLander
+from ..run import Run
+from ..systems.lander import PlanarLander, VerticalLander
 from .reference import LandingPlan
 
 __all__ = ["LandingReport", "score", "CampaignSummary", "campaign_summary",
@@ -90,15 +93,16 @@ class LandingReport:
                 f" m/s, miss {self.miss:.2f} m, fuel {self.fuel:.1f} kg{gap}")
 
 
-def score(run: LandingRun, optimum: LandingPlan | float | None = None, *,
+def score(run: Run, optimum: LandingPlan | float | None = None, *,
           target: float | None = None, speed_limit: float = SPEED_LIMIT,
           miss_limit: float = MISS_LIMIT) -> LandingReport:
     """Score a landing: touchdown speed, miss distance, fuel, gap to the optimum, success.
 
     Parameters
     ----------
-    run : LandingRun
-        From :meth:`Lander.simulate_until_touchdown` or ``LandingRun.from_trajectory``.
+    run : Run (LandingRun)
+        A run flown on a lander: from :func:`koopedu.closed_loop`,
+        :meth:`Lander.simulate_until_touchdown` or ``LandingRun.from_trajectory``.
     optimum : LandingPlan or float, optional
         The fuel-optimal plan from the same initial state (:func:`fuel_optimal` or
         :func:`bang_bang`), or its fuel in kg; gives the fuel gap.
@@ -123,9 +127,13 @@ def score(run: LandingRun, optimum: LandingPlan | float | None = None, *,
     >>> rep.success, rep.failures                   # ...has no margin: 1 m short is 6 m/s
     (False, ('touchdown speed 6.57 m/s > 1 m/s',))
     """
-    if not isinstance(run, LandingRun):
-        raise ValueError(f"`run` must be a LandingRun (from simulate_until_touchdown or "
-                         f"LandingRun.from_trajectory), got {type(run).__name__}")
+    if not isinstance(run, Run):
+        raise ValueError(f"`run` must be a Run (LandingRun) flown on a lander (from "
+                         f"closed_loop, simulate_until_touchdown or LandingRun.from_trajectory), "
+                         f"got {type(run).__name__}")
+    if not run.is_landing:
+        raise ValueError(f"`run` must be flown on a lander (LandingRun), but its plant is "
+                         f"{type(run.plant).__name__}")
     speed_limit = check_positive(speed_limit, "speed_limit")
     miss_limit = check_nonnegative(miss_limit, "miss_limit")
     if isinstance(optimum, LandingPlan):
@@ -234,7 +242,7 @@ def campaign_summary(items: Sequence, optima: Sequence | None = None, **score_kw
 
     Parameters
     ----------
-    items : sequence of LandingReport or LandingRun
+    items : sequence of LandingReport or Run (LandingRun)
         Reports, or runs (scored here with :func:`score`).
     optima : sequence of LandingPlan or float, optional
         For runs: the optimum of each run's initial state (same length as ``items``).
@@ -260,7 +268,7 @@ def campaign_summary(items: Sequence, optima: Sequence | None = None, **score_kw
             if optima is not None or score_kwargs:
                 raise ValueError("`optima` and score keywords apply to runs, not to reports")
             reports.append(it)
-        elif isinstance(it, LandingRun):
+        elif isinstance(it, Run):
             reports.append(score(it, None if optima is None else optima[i], **score_kwargs))
         else:
             raise ValueError(f"`items[{i}]` must be a LandingReport or LandingRun, got "
@@ -283,7 +291,7 @@ def campaign_summary(items: Sequence, optima: Sequence | None = None, **score_kw
                            failure_counts=counts)
 
 
-def dispersed_initial_states(n: int, seed, *, lander=None, altitude: float = 3000.0,
+def dispersed_initial_states(n: int, seed=None, *, lander=None, altitude: float = 3000.0,
                              speed: float = 280.0, flight_path_angle_deg: float = -65.0,
                              downrange: float = 0.0, altitude_frac: float = 0.05,
                              speed_pm: float = 10.0, angle_pm_deg: float = 2.0,
@@ -295,14 +303,15 @@ def dispersed_initial_states(n: int, seed, *, lander=None, altitude: float = 300
     flight-path angle in gamma +- angle_pm_deg (+-2 deg), downrange in
     downrange +- downrange_pm (+-100 m); mass m0. For a :class:`VerticalLander` only the
     altitude and the vertical velocity -(speed +- speed_pm) are drawn (pass ``speed=200``
-    for the REFERENCES.md vertical case).
+    for the vertical case of unit 07).
 
     Parameters
     ----------
     n : int
         Number of initial states.
-    seed : int or numpy.random.Generator
-        Seed of the draw (required: campaigns are reproducible).
+    seed : None, int or numpy.random.Generator
+        Seed of the draw (:func:`koopedu._random.rng_from`): an integer makes the
+        campaign reproducible; None draws fresh entropy.
     lander : PlanarLander or VerticalLander, optional
         Default ``PlanarLander()``.
 
@@ -319,8 +328,7 @@ def dispersed_initial_states(n: int, seed, *, lander=None, altitude: float = 300
     (5, 4)
     """
     n = check_int(n, "n", minimum=1)
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(
-        check_int(seed, "seed", minimum=0))
+    rng = rng_from(seed, "seed")
     lander = PlanarLander() if lander is None else lander
     for name, val in (("altitude_frac", altitude_frac), ("speed_pm", speed_pm),
                       ("angle_pm_deg", angle_pm_deg), ("downrange_pm", downrange_pm)):

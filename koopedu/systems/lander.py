@@ -22,7 +22,7 @@ positive up, mass kg), input ``[T]`` (thrust N, pointing up, T >= 0)::
 integrates them with RK4 instead (:meth:`ControlSystem.step`).
 
 **PlanarLander**: the thesis's (3.19) with the lift set to zero (C_L = 0; the model of
-Wang and Song 2018, REFERENCES.md s.4), written in Cartesian coordinates. (3.19) in polar
+Wang and Song 2018), written in Cartesian coordinates. (3.19) in polar
 form, over a flat planet, in SI units (the thesis prints it normalized, g = 1/r^2)::
 
     r'     = V sin(gamma)                                   (altitude rate, h = r - R)
@@ -57,234 +57,30 @@ thrust is then zero) are events. :meth:`Lander.advance` applies one control peri
 plant (thrust saturation, the empty-tank cut-off inside the period, and the touchdown
 instant found inside the period by root finding on the RK4 step), so a controller can step
 the plant one period at a time; :meth:`Lander.simulate_until_touchdown` loops it and
-returns a :class:`LandingRun`.
+returns a :class:`~koopedu.run.Run` (``LandingRun`` is the same class); a controller
+with the MPC protocol is flown by :func:`koopedu.closed_loop` on the same ``advance``.
 """
 
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field
-
 import numpy as np
 from scipy.optimize import brentq
 
-from .._validation import ShapeError, as_array, check_int, check_nonnegative, check_positive
+from .._validation import ShapeError, as_array, check_int, check_positive
+from ..run import EVENTS, Run
 from . import ops
 from .base import ControlSystem, rk4_step
+from .lander_params import LanderParams
 
 __all__ = ["LanderParams", "Lander", "VerticalLander", "PlanarLander", "LandingRun", "EVENTS"]
 
-#: How a landing simulation can end.
-EVENTS = ("touchdown", "empty_tank", "timeout")
+#: The record of a landing is the one run record of koopedu (:class:`koopedu.run.Run`);
+#: the name is kept for the code and notebooks that build one with
+#: ``LandingRun.from_trajectory``.
+LandingRun = Run
 
 _THRUST_EPS = 1e-6  # N: |T| is written |T|^2 / (sqrt(|T|^2 + eps^2) + eps), smooth at T = 0
 _SPEED_EPS = 1e-6   # m/s: |v| in the drag is sqrt(|v|^2 + eps^2), smooth at v = 0
-
-
-@dataclass(frozen=True)
-class LanderParams:
-    """Vehicle and planet parameters of a lander, SI units (REFERENCES.md s.4 defaults).
-
-    The defaults are the vehicle of Wang and Song (2018), the planar model (3.19) with
-    C_L = 0: 55 t wet, 49 t dry, 412.7 to 1375.6 kN, Isp 443 s, S_ref 8 m^2, C_D 0.25,
-    Earth sea-level air with a 10 km density scale height. Another planet or no atmosphere
-    is a parameter change, e.g. ``LanderParams(rho0=0.0, g=1.62)`` (the Moon) or
-    ``veh.replace(rho0=0.0)``.
-
-    Attributes
-    ----------
-    m0 : float
-        Initial (wet) mass, kg.
-    m_dry : float
-        Dry (structural) mass, kg; the tank is empty at m = m_dry.
-    isp : float
-        Specific impulse, s.
-    g0 : float
-        Standard gravity used to define Isp, m/s^2 (exhaust speed = isp * g0).
-    thrust_min, thrust_max : float
-        Engine thrust bounds, N (the engine is throttleable between them, not restartable).
-    s_ref : float
-        Aerodynamic reference area, m^2.
-    c_d : float
-        Drag coefficient, dimensionless.
-    rho0 : float
-        Air density at the surface, kg/m^3 (0: no atmosphere).
-    beta : float
-        Inverse density scale height, 1/m: rho = rho0 exp(-beta h).
-    g : float
-        Surface gravity of the planet, m/s^2.
-    planet_radius : float
-        Planet radius R, m (default: Earth's mean radius, 6.371e6 m). Gravity is
-        inverse-square, g(h) = g R^2 / (R + h)^2, as the thesis's (3.6); ``inf`` gives
-        constant g. Over a 3 km descent the two differ by 0.09 % in g and by 0.7 kg in the
-        vertical bang-bang fuel: the REFERENCES.md re-solves (4740.8 kg and 3996.3 kg) are
-        reproduced to 0.1 kg with R = 6.371e6 m (4740.8 / 3996.3 kg) and not with constant
-        g (4741.5 / 3996.6 kg), so they used inverse-square gravity.
-    """
-
-    m0: float = 55_000.0
-    m_dry: float = 49_000.0
-    isp: float = 443.0
-    g0: float = 9.81
-    thrust_min: float = 412.7e3
-    thrust_max: float = 1375.6e3
-    s_ref: float = 8.0
-    c_d: float = 0.25
-    rho0: float = 1.225
-    beta: float = 1e-4
-    g: float = 9.81
-    planet_radius: float = 6.371e6
-
-    def __post_init__(self):
-        for name in ("m0", "m_dry", "isp", "g0", "thrust_max"):
-            check_positive(getattr(self, name), name)
-        for name in ("thrust_min", "s_ref", "c_d", "rho0", "beta", "g"):
-            check_nonnegative(getattr(self, name), name)
-        if self.m_dry > self.m0:
-            raise ValueError(f"`m_dry` must be <= `m0`, got m_dry={self.m_dry!r} > m0={self.m0!r}")
-        if self.thrust_min > self.thrust_max:
-            raise ValueError(f"`thrust_min` must be <= `thrust_max`, got "
-                             f"{self.thrust_min!r} > {self.thrust_max!r}")
-        r = float(self.planet_radius)
-        if np.isnan(r) or r <= 0:
-            raise ValueError(f"`planet_radius` must be > 0 (inf for constant gravity), "
-                             f"got {self.planet_radius!r}")
-
-    def replace(self, **changes) -> LanderParams:
-        """A copy with some fields changed; unknown field names raise ``ValueError``."""
-        names = {f.name for f in dataclasses.fields(self)}
-        bad = sorted(set(changes) - names)
-        if bad:
-            raise ValueError(f"unknown LanderParams field(s) {bad}; valid fields are "
-                             f"{sorted(names)}")
-        return dataclasses.replace(self, **changes)
-
-    @property
-    def alpha(self) -> float:
-        """Fuel per impulse 1 / (Isp g0), kg/(N s): dm/dt = -alpha |T|."""
-        return 1.0 / (self.isp * self.g0)
-
-    @property
-    def fuel_capacity(self) -> float:
-        """Usable propellant m0 - m_dry, kg."""
-        return self.m0 - self.m_dry
-
-    def gravity(self, h):
-        """Gravitational acceleration g(h) = g R^2 / (R + h)^2 (m/s^2) at altitude h (m), (3.6).
-
-        Works on numpy arrays and CasADi symbols.
-        """
-        if np.isinf(self.planet_radius):
-            return self.g + 0.0 * h
-        R = self.planet_radius
-        return self.g * R * R / ((R + h) * (R + h))
-
-    def potential(self, h):
-        """Gravitational potential energy per unit mass above the surface, J/kg:
-        g R h / (R + h) (g h when R = inf), so that d/dt potential = g(h) h'."""
-        if np.isinf(self.planet_radius):
-            return self.g * h
-        R = self.planet_radius
-        return self.g * R * h / (R + h)
-
-    def density(self, h):
-        """Air density rho0 exp(-beta h), kg/m^3, at altitude h (m), (3.8)."""
-        return self.rho0 * ops.exp(-self.beta * h)
-
-
-@dataclass
-class LandingRun:
-    """The record of one landing: a plant simulation from x0 to an event.
-
-    Produced by :meth:`Lander.simulate_until_touchdown` (any controller given as a
-    ``thrust(t, x)`` policy) or assembled with :meth:`from_trajectory` by a custom loop;
-    :func:`koopedu.landing.score` reads it.
-
-    Attributes
-    ----------
-    t : array, shape (T+1,)
-        Sample times, s. The last interval is shorter when the event happened inside it.
-    x : array, shape (n, T+1)
-        States at ``t``; ``x[:, -1]`` is the state at the event.
-    u : array, shape (m, T)
-        Thrust applied on each interval (after saturation and the empty-tank cut-off), N.
-    event : str
-        How the run ended: ``"touchdown"`` (altitude reached 0), ``"empty_tank"`` (the
-        tank ran dry and the run was stopped there) or ``"timeout"``.
-    empty_tank : bool
-        Whether m reached m_dry at some point (the engine then gives no thrust).
-    touchdown_velocity : array, shape (d,)
-        Velocity at the last sample, m/s: ``[v_h]`` (vertical) or ``[v_x, v_h]`` (planar).
-    touchdown_speed : float
-        Its norm, m/s.
-    touchdown_position : float
-        Downrange at the last sample, m (0.0 for the vertical lander).
-    fuel_used : float
-        m(0) - m(end), kg.
-    target : float
-        Downrange of the landing pad, m (0.0 for the vertical lander).
-    kind : str
-        ``"vertical"`` or ``"planar"``.
-    solve_times : array, shape (T,), optional
-        Controller time per call, s, if the controller recorded it.
-    info : dict
-        Anything else a controller wants to keep (e.g. solver statuses).
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    event: str
-    empty_tank: bool
-    touchdown_velocity: np.ndarray
-    touchdown_speed: float
-    touchdown_position: float
-    fuel_used: float
-    target: float
-    kind: str
-    solve_times: np.ndarray | None = None
-    info: dict = field(default_factory=dict)
-
-    @classmethod
-    def from_trajectory(cls, lander: Lander, t, x, u, event: str, *, target: float | None = None,
-                        solve_times=None, info: dict | None = None) -> LandingRun:
-        """Build a run from arrays t (T+1,), x (n, T+1), u (m, T) recorded by any loop."""
-        if not isinstance(lander, Lander):
-            raise ValueError(f"`lander` must be a VerticalLander or PlanarLander, got "
-                             f"{type(lander).__name__}")
-        if event not in EVENTS:
-            raise ValueError(f"unknown `event` {event!r}; valid choices are {EVENTS}")
-        t = as_array(t, "t", ndim=1)
-        x = as_array(x, "x", ndim=2)
-        u = as_array(u, "u", ndim=2)
-        T = t.size - 1
-        if x.shape != (lander.n_states, T + 1):
-            raise ShapeError(f"`x` must have shape ({lander.n_states}, {T + 1}) for `t` of "
-                             f"{T + 1} samples, found {x.shape}")
-        if u.shape != (lander.n_inputs, T):
-            raise ShapeError(f"`u` must have shape ({lander.n_inputs}, {T}), found {u.shape}")
-        xf = x[:, -1]
-        vel = lander.velocity(xf)
-        p = lander.params
-        empty = bool(np.min(x[-1]) <= p.m_dry * (1 + 1e-12))
-        return cls(t=t, x=x, u=u, event=event, empty_tank=empty,
-                   touchdown_velocity=vel, touchdown_speed=float(np.linalg.norm(vel)),
-                   touchdown_position=lander.downrange(xf),
-                   fuel_used=float(x[-1, 0] - x[-1, -1]),
-                   target=float(lander.reference_target if target is None else target),
-                   kind=lander.kind,
-                   solve_times=None if solve_times is None else np.asarray(solve_times, float),
-                   info=dict(info or {}))
-
-    @property
-    def t_f(self) -> float:
-        """Duration of the run, s."""
-        return float(self.t[-1] - self.t[0])
-
-    @property
-    def miss(self) -> float:
-        """Distance from the pad at the end, m: |downrange - target|."""
-        return abs(self.touchdown_position - self.target)
 
 
 class Lander(ControlSystem):
@@ -300,6 +96,10 @@ class Lander(ControlSystem):
 
     kind = ""
     reference_target = 0.0
+    #: The events :meth:`advance` reports; :func:`koopedu.closed_loop` stops at those it
+    #: is asked to (both by default). The plant cannot be flown past a touchdown.
+    events = ("touchdown", "empty_tank")
+    terminal_events = ("touchdown",)
     _h = 0  # index of altitude
     _vel: tuple = ()  # indices of velocity components
 
@@ -450,7 +250,7 @@ class Lander(ControlSystem):
 
     def simulate_until_touchdown(self, x0, thrust, dt: float, *, t_max: float = 120.0,
                                  saturate: bool = True, stop_on_empty_tank: bool = False,
-                                 target: float | None = None) -> LandingRun:
+                                 target: float | None = None) -> Run:
         """Fly the plant from ``x0`` under a thrust policy until touchdown (or timeout).
 
         Parameters
@@ -476,7 +276,8 @@ class Lander(ControlSystem):
 
         Returns
         -------
-        LandingRun
+        Run
+            The landing record (``LandingRun``), ``event`` one of :data:`EVENTS`.
         """
         x = self.check_state(x0, "x0").copy()
         dt = check_positive(dt, "dt")
@@ -513,9 +314,9 @@ class Lander(ControlSystem):
             if ev == "empty_tank" and stop_on_empty_tank:
                 event = "empty_tank"
                 break
-        return LandingRun.from_trajectory(self, np.array(ts), np.array(xs).T,
-                                          np.array(us).T.reshape(self.n_inputs, -1), event,
-                                          target=target)
+        return Run.from_trajectory(self, np.array(ts), np.array(xs).T,
+                                   np.array(us).T.reshape(self.n_inputs, -1), event,
+                                   target=target, dt=dt)
 
     def simulate_plan(self, plan, *, substeps: int = 20) -> np.ndarray:
         """Fly a planned thrust profile open loop on this (nonlinear) model.
@@ -553,7 +354,7 @@ class VerticalLander(Lander):
     Parameters
     ----------
     params : LanderParams, optional
-        Defaults to the REFERENCES.md s.4 vehicle.
+        Defaults to the vehicle of Wang and Song (2018).
 
     Examples
     --------
@@ -593,7 +394,7 @@ class VerticalLander(Lander):
         return self.check_state(np.array([altitude, velocity, m], float), "initial state")
 
     def reference_initial_state(self) -> np.ndarray:
-        """REFERENCES.md s.4 vertical case: h0 = 3000 m, v0 = -200 m/s, m = m0."""
+        """The vertical case of unit 07: h0 = 3000 m, v0 = -200 m/s, m = m0."""
         return self.initial_state(3000.0, -200.0)
 
     def saturate(self, u) -> np.ndarray:
@@ -621,7 +422,7 @@ class PlanarLander(Lander):
     Parameters
     ----------
     params : LanderParams, optional
-        Defaults to the REFERENCES.md s.4 vehicle.
+        Defaults to the vehicle of Wang and Song (2018).
 
     Examples
     --------
@@ -679,7 +480,7 @@ class PlanarLander(Lander):
         return X
 
     def reference_initial_state(self) -> np.ndarray:
-        """REFERENCES.md s.4: h0 = 3 km, downrange 0, V0 = 280 m/s at -65 deg, m = m0
+        """Wang and Song (2018): h0 = 3 km, downrange 0, V0 = 280 m/s at -65 deg, m = m0
         (target: h = 0 at downrange :attr:`reference_target` = 1 km)."""
         return self.initial_state(3000.0, 280.0, -65.0, 0.0)
 

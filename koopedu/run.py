@@ -1,0 +1,324 @@
+"""The one record of a simulated run: :class:`Run`.
+
+Every run in koopedu ends in a :class:`Run`: a tracking run of the receding-horizon loop
+(:func:`koopedu.closed_loop` on the cart-pendulum, thesis 3.5-3.6), a landing flown by the
+same loop on a lander (thesis 3.7), or a thrust policy flown by
+:meth:`koopedu.systems.lander.Lander.simulate_until_touchdown`. It holds the states, the
+inputs, how the run ended (``event``), the controller's solve times and statuses, and the
+plant it was flown on, from which the landing quantities (touchdown speed, miss, fuel)
+are computed. ``LandingRun`` (in :mod:`koopedu.systems.lander` and
+:mod:`koopedu.landing`) is this same class.
+
+Shapes follow the thesis: states in rows, time in columns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validation import ShapeError, as_array
+from .metrics import rmse as _rmse
+from .metrics import rrmse as _rrmse
+
+__all__ = ["Run", "EVENTS", "RUN_EVENTS"]
+
+#: How a landing can end: the plant's events, or ``"timeout"`` (none happened in time).
+EVENTS = ("touchdown", "empty_tank", "timeout")
+#: How any run can end: ``"completed"`` (all steps on a plant without events) or a landing end.
+RUN_EVENTS = ("completed",) + EVENTS
+
+
+def _is_lander(plant) -> bool:
+    return all(hasattr(plant, a) for a in ("params", "velocity", "downrange", "kind",
+                                           "reference_target", "advance"))
+
+
+@dataclass(repr=False, eq=False)
+class Run:
+    """The record of one run: a plant driven from x0 for ``n_steps`` steps or to an event.
+
+    Attributes
+    ----------
+    t : array, shape (T+1,)
+        Sample times, s. On an event plant the last interval is shorter when the event
+        happened inside it.
+    x : array, shape (n, T+1)
+        Plant states x_0 ... x_T; on a landing ``x[:, -1]`` is the state at the event.
+    u : array, shape (m, T)
+        Inputs applied on each interval (for a lander: after saturation and the empty-tank
+        cut-off, averaged over the interval), zero-order hold.
+    dt : float
+        Sampling (control) period, s.
+    event : str
+        How the run ended: ``"completed"`` (all steps, plant without events),
+        ``"timeout"`` (all steps on an event plant, no event), or the plant's event that
+        stopped it (``"touchdown"``, ``"empty_tank"``).
+    y_ref : array, shape (p, T+1)
+        The reference at each time (held at its last value past its end); p = 0 for a
+        controller without tracked outputs (a landing controller).
+    output : list of int
+        State rows that track ``y_ref`` (the controller's ``output``; empty for p = 0).
+    solve_times : array, shape (T,)
+        Controller time per step, s (re-initialization and lift included, plant excluded).
+    status : list of str
+        Solver status per step (empty when no solver was involved, e.g. a thrust policy).
+    ok : array of bool, shape (T,)
+        Whether each solve succeeded (all True when no solver reported).
+    y_model : array, shape (p, T+1)
+        The controller's own belief of the tracked outputs at each step (C z for Koopman
+        MPC): equal to the plant's outputs (up to the lift's accuracy) under full feedback,
+        drifting away in the open-loop mode (3.5).
+    y_pred : array, shape (p, T, L)
+        The predicted outputs of every plan (``y_pred[:, k]`` was made at step k); L is
+        the longest plan plus one; shorter plans (a shrinking horizon) are padded with NaN.
+    reinit_every : int or None
+        The loop's re-initialization mode (see :func:`koopedu.closed_loop`).
+    label : str
+        Name of the run (legends, summaries).
+    plant : object
+        The plant the run was flown on (a lander for the landing quantities).
+    target : float or None
+        Downrange of the landing pad, m (a lander's ``reference_target`` by default).
+    info : dict
+        Anything else (controller repr, events seen, solver statistics).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    dt: float = float("nan")
+    event: str = "completed"
+    y_ref: np.ndarray | None = None
+    output: list = field(default_factory=list)
+    solve_times: np.ndarray | None = None
+    status: list = field(default_factory=list)
+    ok: np.ndarray | None = None
+    y_model: np.ndarray | None = None
+    y_pred: np.ndarray | None = None
+    reinit_every: int | None = 1
+    label: str = ""
+    plant: object = None
+    target: float | None = None
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.event not in RUN_EVENTS:
+            raise ValueError(f"unknown `event` {self.event!r}; valid choices are {RUN_EVENTS}")
+        self.t = np.asarray(self.t, float)
+        self.x = np.asarray(self.x, float)
+        self.u = np.asarray(self.u, float)
+        T = self.u.shape[1]
+        self.output = list(self.output)
+        p = len(self.output)
+        if self.y_ref is None:
+            self.y_ref = np.zeros((p, T + 1))
+        if self.y_model is None:
+            self.y_model = np.full((p, T + 1), np.nan)
+        if self.y_pred is None:
+            self.y_pred = np.full((p, T, 0), np.nan)
+        self.solve_times = (np.full(T, np.nan) if self.solve_times is None
+                            else np.asarray(self.solve_times, float))
+        self.ok = np.ones(T, bool) if self.ok is None else np.asarray(self.ok, bool)
+        self.info = dict(self.info or {})
+        if self.target is None and _is_lander(self.plant):
+            self.target = float(self.plant.reference_target)
+
+    # ------------------------------------------------------------------ any run
+    @classmethod
+    def from_trajectory(cls, lander, t, x, u, event: str, *, target: float | None = None,
+                        solve_times=None, info: dict | None = None, dt: float | None = None,
+                        label: str = "") -> Run:
+        """Build a landing record from arrays t (T+1,), x (n, T+1), u (m, T) of any loop.
+
+        Parameters
+        ----------
+        lander : VerticalLander or PlanarLander
+        t, x, u : arrays
+            Times (s), states and applied thrust (N) as in the class attributes.
+        event : str
+            One of :data:`EVENTS`.
+        target : float, optional
+            Downrange of the pad, m (default ``lander.reference_target``).
+        solve_times : array, shape (T,), optional
+            Controller time per step, s.
+        dt : float, optional
+            Control period, s (default: the longest interval of ``t``).
+        """
+        if not _is_lander(lander):
+            raise ValueError(f"`lander` must be a VerticalLander or PlanarLander, got "
+                             f"{type(lander).__name__}")
+        if event not in EVENTS:
+            raise ValueError(f"unknown `event` {event!r}; valid choices are {EVENTS}")
+        t = as_array(t, "t", ndim=1)
+        x = as_array(x, "x", ndim=2)
+        u = as_array(u, "u", ndim=2)
+        T = t.size - 1
+        if x.shape != (lander.n_states, T + 1):
+            raise ShapeError(f"`x` must have shape ({lander.n_states}, {T + 1}) for `t` of "
+                             f"{T + 1} samples, found {x.shape}")
+        if u.shape != (lander.n_inputs, T):
+            raise ShapeError(f"`u` must have shape ({lander.n_inputs}, {T}), found {u.shape}")
+        if solve_times is not None:
+            solve_times = as_array(solve_times, "solve_times", ndim=1)
+            if solve_times.shape != (T,):
+                raise ShapeError(f"`solve_times` must have shape ({T},), found "
+                                 f"{solve_times.shape}")
+        if dt is None:
+            dt = float(np.max(np.diff(t))) if T >= 1 else float("nan")
+        return cls(t=t, x=x, u=u, dt=float(dt), event=event, solve_times=solve_times,
+                   reinit_every=1, label=label, plant=lander,
+                   target=None if target is None else float(target), info=dict(info or {}))
+
+    @property
+    def n_steps(self) -> int:
+        """Number of intervals T (control steps flown)."""
+        return self.u.shape[1]
+
+    @property
+    def solve_time(self) -> np.ndarray:
+        """Controller time per step, s: the same array as :attr:`solve_times`."""
+        return self.solve_times
+
+    @property
+    def n_failed(self) -> int:
+        """Number of steps whose solve failed."""
+        return int(np.count_nonzero(~self.ok))
+
+    @property
+    def t_f(self) -> float:
+        """Duration of the run, s."""
+        return float(self.t[-1] - self.t[0])
+
+    def median_solve_time(self) -> float:
+        """Median controller time per step, s."""
+        return float(np.median(self.solve_times))
+
+    # ------------------------------------------------------------------ tracking
+    @property
+    def y(self) -> np.ndarray:
+        """The plant's tracked outputs x[output], shape (p, T+1)."""
+        return self.x[self.output]
+
+    def _check_tracking(self, what: str):
+        if not self.output:
+            raise ValueError(f"`{what}` needs tracked outputs; this run has none (its "
+                             f"controller tracks no reference, event {self.event!r})")
+
+    def rmse(self, *, skip: int = 0) -> float:
+        """Tracking RMSE (3.1) of the outputs against the reference (all outputs, all steps).
+
+        Parameters
+        ----------
+        skip : int
+            Leave out the first ``skip`` samples.
+        """
+        self._check_tracking("rmse")
+        return _rmse(self.y[:, skip:], self.y_ref[:, skip:])
+
+    def rrmse(self, *, skip: int = 0) -> float:
+        """Relative tracking RMSE in percent (3.2), as the thesis's Tables 3.6-3.9."""
+        self._check_tracking("rrmse")
+        return _rrmse(self.y[:, skip:], self.y_ref[:, skip:])
+
+    # ------------------------------------------------------------------ landing
+    @property
+    def is_landing(self) -> bool:
+        """True if the run was flown on a lander (the landing quantities are defined)."""
+        return _is_lander(self.plant)
+
+    def _lander(self, name: str):
+        if not _is_lander(self.plant):
+            raise AttributeError(f"`Run.{name}` is a landing quantity, but this run's plant is "
+                                 f"{type(self.plant).__name__}, not a VerticalLander or "
+                                 f"PlanarLander")
+        return self.plant
+
+    @property
+    def kind(self) -> str:
+        """``"vertical"`` or ``"planar"``: the lander's kind."""
+        return self._lander("kind").kind
+
+    @property
+    def touchdown_velocity(self) -> np.ndarray:
+        """Velocity at the last sample, m/s: ``[v_h]`` (vertical) or ``[v_x, v_h]`` (planar)."""
+        return np.asarray(self._lander("touchdown_velocity").velocity(self.x[:, -1]), float)
+
+    @property
+    def touchdown_speed(self) -> float:
+        """|v| at the last sample, m/s."""
+        return float(np.linalg.norm(self.touchdown_velocity))
+
+    @property
+    def touchdown_position(self) -> float:
+        """Downrange at the last sample, m (0.0 for the vertical lander)."""
+        return float(self._lander("touchdown_position").downrange(self.x[:, -1]))
+
+    @property
+    def fuel_used(self) -> float:
+        """m(0) - m(end), kg (the mass is the last state)."""
+        self._lander("fuel_used")
+        return float(self.x[-1, 0] - self.x[-1, -1])
+
+    @property
+    def empty_tank(self) -> bool:
+        """Whether the mass reached m_dry at some sample (the engine then gives no thrust)."""
+        m_dry = self._lander("empty_tank").params.m_dry
+        return bool(np.min(self.x[-1]) <= m_dry * (1 + 1e-12))
+
+    @property
+    def miss(self) -> float:
+        """Distance from the pad at the end, m: |downrange - target|."""
+        return abs(self.touchdown_position - float(self.target))
+
+    # ------------------------------------------------------------------ display
+    def plot(self, *, others: dict | None = None, y_bounds=None, u_bounds=None, title=None,
+             ylabel=None):
+        """Outputs against the reference and the inputs below; returns a matplotlib Figure.
+
+        A landing (a lander plant, no tracked outputs) is drawn with
+        :func:`koopedu.plotting.plot_landing` instead.
+
+        Parameters
+        ----------
+        others : dict of str to Run, optional
+            More runs drawn on the same axes (e.g. ``{"nonlinear MPC": run_n}``).
+        y_bounds, u_bounds : (lo, hi), optional
+            Drawn as dotted lines.
+        """
+        if not self.output and self.is_landing:
+            if others:
+                raise ValueError("`others` applies to tracking runs; draw several landings "
+                                 "with koopedu.plotting.plot_landing_trajectories")
+            from .plotting import plot_landing
+
+            return plot_landing(self, params=self.plant.params, title=title)
+        self._check_tracking("plot")
+        from .plotting import plot_tracking
+
+        runs = {self.label or "run": self}
+        runs.update(others or {})
+        kw = {} if ylabel is None else {"ylabel": ylabel}
+        return plot_tracking(runs, self.y_ref[0], self.dt, output=self.output[0],
+                             y_bounds=y_bounds, u_bounds=u_bounds, title=title, **kw)
+
+    def summary(self) -> str:
+        """One line: RMSE, rRMSE (tracking) or touchdown speed, miss, fuel (landing), then
+        the median time per step and the failures."""
+        times = self.solve_times[np.isfinite(self.solve_times)]
+        timing = (f"median {1e3 * float(np.median(times)):.3f} ms/step, " if times.size else "")
+        if self.output:
+            head = f"RMSE {self.rmse():.4f}, rRMSE {self.rrmse():.2f} %"
+        elif self.is_landing:
+            head = (f"{self.event} after {self.t_f:.2f} s, |v| {self.touchdown_speed:.2f} m/s, "
+                    f"miss {self.miss:.2f} m, fuel {self.fuel_used:.1f} kg")
+        else:
+            head = f"{self.event} after {self.t_f:.2f} s"
+        return (f"{self.label or 'run'}: {head}, {timing}{self.n_failed} failed of "
+                f"{self.n_steps}")
+
+    def __repr__(self):
+        tail = f", rmse={self.rmse():.4g}" if self.output else ""
+        return (f"Run({self.label or 'run'}, n_steps={self.n_steps}, event={self.event!r}, "
+                f"reinit_every={self.reinit_every}{tail})")
