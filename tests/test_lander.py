@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 import koopedu as ke
 from koopedu.systems import ControlSystem
@@ -282,3 +284,111 @@ def test_start_on_the_ground_descending_is_an_immediate_touchdown():
     run = one.simulate_until_touchdown([0.0, -1.0, 55_000.0], np.zeros((1, 1)), 0.1,
                                        saturate=False)
     assert run.event == "touchdown" and run.t[-1] == 0.0 and run.touchdown_speed == 1.0
+
+
+# ---------------------------------------------------------------- events inside a step
+def _reference_flight(lander, x0, u, t_end):
+    """A fine reference: DOP853 at rtol 1e-12, steps of at most 10 ms (solve_ivp tests the
+    event's sign at the ends of its steps), the touchdown as a terminal event.
+    Returns (first touchdown time or None, the solution)."""
+    from scipy.integrate import solve_ivp
+
+    ih = lander._h
+
+    def ground(t, x):
+        return x[ih]
+
+    ground.terminal, ground.direction = True, -1
+    sol = solve_ivp(lambda t, x: lander.f(x, u), (0.0, t_end), np.asarray(x0, float),
+                    method="DOP853", rtol=1e-12, atol=1e-10, events=ground, dense_output=True,
+                    max_step=1e-2)
+    t_td = sol.t_events[0][0] if sol.t_events[0].size else None
+    return t_td, sol
+
+
+@pytest.mark.parametrize("kind", ["vertical", "planar"])
+def test_touchdown_and_bounce_inside_one_period_is_found(kind):
+    """[h, v, m] = [0.05 m, -2 m/s, 50 t] at full thrust: the path crosses h = 0 near
+    0.03 s and is back at +1.27 m at 0.5 s, so both ends of the period are above ground."""
+    p = ke.LanderParams()
+    if kind == "vertical":
+        lander, x0, u = ke.VerticalLander(), [0.05, -2.0, 50_000.0], [p.thrust_max]
+    else:
+        lander, x0 = ke.PlanarLander(), [0.0, 0.05, 0.0, -2.0, 50_000.0]
+        u = [0.0, p.thrust_max]
+    u = np.array(u)
+    t_td, sol = _reference_flight(lander, x0, u, 0.5)
+    assert 0.025 < t_td < 0.035
+    free = lander.step(np.array(x0), u, 0.5)            # one RK4 step over the period
+    assert free[lander._h] > 1.2                       # ... ends above ground
+    x1, tau, u_app, event = lander.advance(x0, u, 0.5)
+    assert event == "touchdown"
+    assert tau == pytest.approx(t_td, abs=1e-6)
+    assert x1[lander._h] == 0.0
+    np.testing.assert_allclose(x1, sol.sol(t_td) * (np.arange(len(x0)) != lander._h),
+                               rtol=1e-7, atol=1e-6)
+    np.testing.assert_allclose(u_app, u)
+    run = lander.simulate_until_touchdown(x0, np.array(u)[:, None], 0.5, t_max=30.0)
+    assert run.event == "touchdown" and run.t[-1] == pytest.approx(t_td, abs=1e-6)
+
+
+_heights = st.one_of(st.floats(0.01, 1.0), st.floats(0.01, 30.0))   # dips near the ground
+_vspeeds = st.one_of(st.floats(-4.0, 0.0), st.floats(-15.0, 15.0))
+_masses = st.floats(50_000.0, 55_000.0)
+_fracs = st.floats(0.0, 1.0)
+_dts = st.floats(0.05, 1.0)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(h=_heights, v=_vspeeds, m=_masses, throttle=_fracs, dt=_dts,
+       vx=st.floats(-30.0, 30.0), tilt=st.floats(-0.5, 0.5), planar=st.booleans())
+def test_reported_touchdown_is_the_first_root_of_a_fine_reference(h, v, m, throttle, dt, vx,
+                                                                  tilt, planar):
+    """advance reports a touchdown exactly when a fine reference integration (DOP853,
+    rtol 1e-12, steps <= 10 ms) crosses h = 0 inside the period, at the same instant (1e-6 s), with h = 0;
+    otherwise the reference altitude stayed positive over the whole period."""
+    p = ke.LanderParams()
+    T = throttle * p.thrust_max
+    if planar:
+        lander = ke.PlanarLander()
+        x0, u = np.array([0.0, h, vx, v, m]), T * np.array([np.sin(tilt), np.cos(tilt)])
+    else:
+        lander, x0, u = ke.VerticalLander(), np.array([h, v, m]), np.array([T])
+    t_td, sol = _reference_flight(lander, x0, u, dt)
+    tt = np.linspace(0.0, dt if t_td is None else t_td, 2001)
+    h_ref = sol.sol(tt)[lander._h]
+    x1, tau, _, event = lander.advance(x0, u, dt, saturate=False)
+    if t_td is None:
+        # grazing paths (the reference minimum within 1 mm of the ground) are left out
+        assume(h_ref.min() > 1e-3)
+        assert event is None and tau == dt
+        np.testing.assert_allclose(x1, sol.sol(dt), rtol=1e-8, atol=1e-6)
+    else:
+        v_td = sol.sol(t_td)[lander._vel[-1]]
+        assume(v_td < -1e-2)                            # not a grazing contact
+        assert event == "touchdown" and x1[lander._h] == 0.0
+        assert tau == pytest.approx(t_td, abs=1e-6)
+
+
+def test_empty_tank_then_touchdown_in_the_same_period():
+    """The tank runs dry at t_e = fuel / (alpha T_max) inside the period, the vehicle then
+    falls freely and touches down later in the same period: both instants are found."""
+    p = VAC.replace(m0=49_010.0)                       # 10 kg of fuel: t_e = 0.0316 s
+    one = ke.VerticalLander(p)
+    x0 = np.array([0.3, -3.0, 49_010.0])
+    t_e = 10.0 / (p.alpha * p.thrust_max)
+    a = p.thrust_max / 49_005.0 - p.g                  # ~ mean acceleration while burning
+    assert 0 < t_e < 0.05 and a > 0
+    x1, tau, u_app, event = one.advance(x0, [p.thrust_max], 1.0)
+    assert event == "touchdown" and x1[0] == 0.0 and x1[2] == pytest.approx(p.m_dry, rel=1e-12)
+    # after t_e: h(t) = h_e + v_e (t - t_e) - g (t - t_e)^2 / 2 with (h_e, v_e) from a burn
+    # of constant thrust on a mass falling linearly from 49010 to 49000 kg (integrated finely)
+    from scipy.integrate import solve_ivp
+
+    burn = solve_ivp(lambda t, x: one.f(x, np.array([p.thrust_max])), (0.0, t_e), x0,
+                     method="DOP853", rtol=1e-12, atol=1e-12)
+    h_e, v_e, _ = burn.y[:, -1]
+    s = (v_e + np.sqrt(v_e**2 + 2 * p.g * h_e)) / p.g
+    assert tau == pytest.approx(t_e + s, abs=1e-6)
+    assert x1[1] == pytest.approx(v_e - p.g * s, abs=1e-6)
+    assert u_app[0] == pytest.approx(p.thrust_max * t_e / tau, rel=1e-6)

@@ -54,8 +54,9 @@ where a landing ends.
 
 **Events.** Touchdown (altitude crossing 0) and an empty tank (m reaching m_dry; the
 thrust is then zero) are events. :meth:`Lander.advance` applies one control period to the
-plant (thrust saturation, the empty-tank cut-off inside the period, and the touchdown
-instant found inside the period by root finding on the RK4 step), so a controller can step
+plant (thrust saturation, then RK4 sub-steps in which the empty-tank cut-off and the
+first touchdown instant are found by root finding, :mod:`koopedu.systems.lander_events`),
+so a controller can step
 the plant one period at a time; :meth:`Lander.simulate_until_touchdown` loops it and
 returns a :class:`~koopedu.run.Run` (``LandingRun`` is the same class); a controller
 with the MPC protocol is flown by :func:`koopedu.closed_loop` on the same ``advance``.
@@ -64,11 +65,10 @@ with the MPC protocol is flown by :func:`koopedu.closed_loop` on the same ``adva
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .._validation import ShapeError, as_array, check_int, check_positive
 from ..run import EVENTS, Run
-from . import ops
+from . import lander_events, ops
 from .base import ControlSystem, rk4_step
 from .lander_params import LanderParams
 
@@ -100,6 +100,8 @@ class Lander(ControlSystem):
     #: is asked to (both by default). The plant cannot be flown past a touchdown.
     events = ("touchdown", "empty_tank")
     terminal_events = ("touchdown",)
+    #: Longest RK4 sub-step of :meth:`advance`, s (events are searched in each sub-step).
+    max_substep = 0.1
     _h = 0  # index of altitude
     _vel: tuple = ()  # indices of velocity components
 
@@ -175,11 +177,12 @@ class Lander(ControlSystem):
     def advance(self, x, u, dt: float, *, saturate: bool = True):
         """Apply the command ``u`` to the plant for one control period ``dt`` (s).
 
-        Handles the two events inside the period: if the mass reaches m_dry, the step is
-        split there and the rest of the period is flown with zero thrust; if the altitude
-        reaches 0, the crossing instant is found by root finding on the RK4 step length
-        (so the touchdown state is the RK4 solution at h = 0, not an extrapolation) and
-        the period ends there.
+        Finds the two events inside the period (:mod:`koopedu.systems.lander_events`): the
+        period is flown in equal RK4 sub-steps of at most :attr:`max_substep` s; if the
+        mass reaches m_dry, the sub-step is split there and the rest of the period is
+        flown with zero thrust; the first instant the altitude reaches 0 (also when it
+        dips below ground and comes back inside a sub-step) is found by root finding on
+        the RK4 sub-step length, and the period ends there with h = 0 exactly.
 
         Parameters
         ----------
@@ -209,44 +212,9 @@ class Lander(ControlSystem):
         if x.shape != (self.n_states,) or u.shape != (self.n_inputs,):
             raise ShapeError(f"`x` must have shape ({self.n_states},) and `u` ({self.n_inputs},), "
                              f"found {x.shape} and {u.shape}")
-        m_dry = self.params.m_dry
-        zero = np.zeros(self.n_inputs)
-        cmd = self.saturate(u) if saturate else u
-        if x[-1] <= m_dry:
-            cmd = zero
-
-        def rk(x0, uu, h):
-            return np.asarray(rk4_step(self._rhs, x0, uu, h), dtype=float).reshape(x0.shape)
-
-        # Segments of the period: (duration, thrust). The empty-tank instant splits it.
-        segments = [(dt, cmd)]
-        event = None
-        if np.any(cmd != 0.0):
-            x_end = rk(x, cmd, dt)
-            if x_end[-1] < m_dry:
-                s = brentq(lambda th: rk(x, cmd, th * dt)[-1] - m_dry, 0.0, 1.0, xtol=1e-13)
-                segments = [(s * dt, cmd), ((1.0 - s) * dt, zero)]
-                event = "empty_tank"
-        flown = 0.0
-        impulse = np.zeros(self.n_inputs)
-        for length, thrust in segments:
-            if length <= 0.0:
-                continue
-            x_new = rk(x, thrust, length)
-            if self.touchdown(x, x_new):
-                s = brentq(lambda th, xs=x, th_u=thrust, L=length, ih=self._h:
-                           rk(xs, th_u, th * L)[ih], 0.0, 1.0, xtol=1e-14)
-                x_td = rk(x, thrust, s * length)
-                x_td[self._h] = 0.0
-                flown += s * length
-                impulse += thrust * s * length
-                return x_td, flown, impulse / flown if flown > 0 else thrust, "touchdown"
-            x = x_new
-            if thrust is cmd and x[-1] < m_dry:  # guard round-off at the split
-                x[-1] = m_dry
-            flown += length
-            impulse += thrust * length
-        return x, flown, impulse / flown, event
+        check_positive(self.max_substep, "max_substep")
+        cmd = self.saturate(u) if saturate else u.astype(float)
+        return lander_events.advance(self, x.astype(float), cmd, dt)
 
     def simulate_until_touchdown(self, x0, thrust, dt: float, *, t_max: float = 120.0,
                                  saturate: bool = True, stop_on_empty_tank: bool = False,
