@@ -315,9 +315,10 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
             ok[k] = sol.ok
             plan = _plan_outputs(sol, p)
             plans.append(plan)
-            if reinit == 1 and p:
-                Y_model[:, k] = (controller.output_of(controller.initial_state(x)) if belief
-                                 else (plan[:, 0] if plan.shape[1] else np.nan))
+            if reinit == 1 and p:                                # the plan starts at C z_k
+                Y_model[:, k] = (plan[:, 0] if plan.shape[1] else
+                                 controller.output_of(controller.initial_state(x)) if belief
+                                 else np.nan)
             if event_plant:                                      # line 6: the real system
                 x, tau, u_plant, ev = system.advance(x, u, dt)
             else:

@@ -68,8 +68,9 @@ class Run:
         Whether each solve succeeded (all True when no solver reported).
     y_model : array, shape (p, T+1)
         The controller's own belief of the tracked outputs at each step (C z for Koopman
-        MPC): equal to the plant's outputs (up to the lift's accuracy) under full feedback,
-        drifting away in the open-loop mode (3.5).
+        MPC; under full feedback the first point of each plan, and the belief of the last
+        measured state at the end): equal to the plant's outputs (up to the lift's
+        accuracy) under full feedback, drifting away in the open-loop mode (3.5).
     y_pred : array, shape (p, T, L)
         The predicted outputs of every plan (``y_pred[:, k]`` was made at step k); L is
         the longest plan plus one; shorter plans (a shrinking horizon) are padded with NaN.
