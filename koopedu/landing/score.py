@@ -7,9 +7,9 @@ protocol), by :meth:`Lander.simulate_until_touchdown` (any controller, given as 
 :func:`score` turns it into a :class:`LandingReport`; :func:`campaign_summary` turns many
 reports into a table. :func:`dispersed_initial_states` draws the campaign's initial states.
 
-Success (the landing conditions of Wang and Song 2018): the vehicle reached the ground
-(event ``"touchdown"``), at a touchdown speed |v| <= 1 m/s, within 5 m of the pad, and the
-tank never ran dry.
+Success: the vehicle reached the ground (event ``"touchdown"``), at a touchdown speed
+|v| <= 1 m/s (the final-speed bound of Wang and Song 2018), within 5 m of the pad (this
+course's miss limit, :data:`MISS_LIMIT`), and the tank never ran dry.
 """
 
 from __future__ import annotations
