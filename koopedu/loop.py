@@ -234,6 +234,13 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
         reinit = 0
     else:
         reinit = check_int(reinit_every, "reinit_every", minimum=0)
+    for attr in ("n_states", "n_inputs"):
+        if not isinstance(getattr(system, attr, None), (int, np.integer)):
+            raise ValueError(f"`system` must be a koopedu ControlSystem (a plant with n_states, "
+                             f"n_inputs and step or advance); {type(system).__name__} has no "
+                             f"integer `{attr}`")
+    if not (callable(getattr(system, "step", None)) or callable(getattr(system, "advance", None))):
+        raise ValueError(f"`system` ({type(system).__name__}) has neither `step` nor `advance`")
     _check_protocol(controller, reinit)
     x0 = as_array(x0, "x0", ndim=1)
     if x0.shape != (system.n_states,):

@@ -336,6 +336,12 @@ def test_plant_and_controller_sizes_must_agree():
                        progress=False)
 
 
+def test_the_plant_must_be_a_control_system():
+    with pytest.raises(ValueError, match="`system`.*n_states"):
+        ke.closed_loop(object(), Policy(lambda x: [0.0]), np.zeros(2), None, 3, DT,
+                       progress=False)
+
+
 def test_reference_and_outputs_must_match():
     mpc = ke.KoopmanMPC(exact_model(cart()), horizon=5, Q=1.0, R=1.0, output=[0])
     with pytest.raises(ValueError, match="y_ref"):
