@@ -147,8 +147,8 @@ def test_only_the_plotting_subpackage_imports_pyplot_at_import_time():
                  and any(within(d, "koopedu.plotting") for d in imports(name, top_level_only=True)))
     assert not bad, (f"{', '.join(bad)} import(s) koopedu.plotting at import time (Run.plot "
                      "imports it inside the method)")
-    assert "koopedu.plotting" in imports("koopedu.loop")            # ... where the reader sees it
-    assert "koopedu.plotting" not in imports("koopedu.loop", top_level_only=True)
+    assert "koopedu.plotting" in imports("koopedu.run")             # ... where the reader sees it
+    assert "koopedu.plotting" not in imports("koopedu.run", top_level_only=True)
 
 
 def run_python(code: str) -> subprocess.CompletedProcess:
