@@ -19,7 +19,9 @@ positive up, mass kg), input ``[T]`` (thrust N, pointing up, T >= 0)::
     m' = -T / (Isp g0)
 
 (3.14)-(3.15) of the thesis are the semi-implicit Euler steps of these equations; koopedu
-integrates them with RK4 instead (:meth:`ControlSystem.step`).
+integrates them with RK4 instead (:meth:`ControlSystem.step`). Without air this is the
+vertical soft-landing problem of Meditch (1964), whose fuel-optimal thrust switches once,
+from the lowest to the full thrust (:func:`koopedu.landing.bang_bang`).
 
 **PlanarLander**: the thesis's (3.19) with the lift set to zero (C_L = 0; the model of
 Wang and Song 2018), written in Cartesian coordinates. (3.19) in polar
@@ -50,7 +52,9 @@ input ``[T_x, T_h]`` (thrust vector N)::
     m' = -|T| / (Isp g0)
 
 The Cartesian form has no singularity at V = 0 (the polar gamma' divides by V), which is
-where a landing ends.
+where a landing ends. Without drag it is the point-mass model of Acikmese and Ploen
+(2007): the thrust magnitude bounded below and above (a non-convex constraint, which they
+convexify losslessly) and the mass flow proportional to it.
 
 **Events.** Touchdown (altitude crossing 0) and an empty tank (m reaching m_dry; the
 thrust is then zero) are events. :meth:`Lander.advance` applies one control period to the
