@@ -382,3 +382,41 @@ def test_a_koopman_landing_through_closed_loop_is_land():
     np.testing.assert_allclose(run.t, ref.t, rtol=1e-12)
     assert run.touchdown_speed == pytest.approx(ref.touchdown_speed, rel=1e-6, abs=1e-9)
     assert run.fuel_used == pytest.approx(ref.fuel_used, rel=1e-9)
+
+
+class OpenLoopPolicy(Policy):
+    """Policy with the open-loop methods: its internal state is its own RK4 prediction of
+    the plant (a perfect model), its one tracked output the altitude."""
+
+    def __init__(self, plant, policy, dt):
+        super().__init__(policy)
+        self.plant, self.dt, self.n_outputs, self.output, self.horizon = plant, dt, 1, [0], 1
+
+    def initial_state(self, x):
+        return np.array(x, float)
+
+    def predict_state(self, s, u):
+        return self.plant.step(s, u, self.dt)
+
+    def output_of(self, s):
+        return s[:1]
+
+    def control_from(self, s, y_ref):
+        u = np.atleast_1d(np.asarray(self.policy(s), float))
+        self.last = ke.MPCSolution(u=u[:, None], y_pred=np.array([[s[0], np.nan]]),
+                                   status="policy", ok=True, solve_time=0.0)
+        return u
+
+
+def test_the_open_loop_mode_flies_an_event_plant_to_its_event():
+    """Never re-initialized (3.5), with a perfect model: the controller's belief of the
+    altitude is the plant's at every full period, and the run still stops at touchdown."""
+    one = ke.VerticalLander(VAC)
+    ctrl = OpenLoopPolicy(one, lambda s: [0.0], 0.5)
+    run = ke.closed_loop(one, ctrl, [100.0, -10.0, 55_000.0], [[0.0]], 100, 0.5,
+                         reinit_every=None, progress=False)
+    t_td = (-10.0 + np.sqrt(100.0 + 2 * 9.81 * 100.0)) / 9.81
+    assert run.event == "touchdown" and run.t[-1] == pytest.approx(t_td, rel=1e-10)
+    assert run.reinit_every is None and run.y_model.shape == (1, run.n_steps + 1)
+    np.testing.assert_allclose(run.y_model[0, :-1], run.x[0, :-1], rtol=1e-9)
+    assert run.y_model[0, -1] < 0.0         # its prediction a full period on: below ground
