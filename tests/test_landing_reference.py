@@ -1,4 +1,5 @@
-"""Fuel-optimal references (convex and bang-bang) against REFERENCES.md s.4, and scoring."""
+"""Fuel-optimal references (convex and bang-bang) against published and independently
+re-solved optima of the Wang and Song (2018) vehicle, and scoring."""
 
 import numpy as np
 import pytest
@@ -19,16 +20,19 @@ def vertical_bang_bang():
 
 # ---------------------------------------------------------------- planar convex reference
 def test_planar_optimum_matches_references(planar_plan):
-    """REFERENCES.md s.4: 5383 (IPOPT) to 5410 (Wang and Song) kg, t_f 19.26 to 19.28 s."""
+    """Wang and Song (2018) report 5410 kg at t_f = 19.28 s with |V_f| <= 1 m/s; landing
+    at rest (the default) costs 5401 kg at 19.32 s, the numbers ``fuel_optimal`` quotes."""
     plan = planar_plan
     assert 5383.0 <= plan.fuel <= 5411.0
     assert 19.2 <= plan.t_f <= 19.6
+    assert plan.fuel == pytest.approx(5401.0, abs=1.0)
+    assert plan.t_f == pytest.approx(19.32, abs=0.02)
     assert plan.status == "optimal" and plan.kind == "planar" and plan.target == 1000.0
     assert plan.t.shape == (61,) and plan.x.shape == (5, 61) and plan.thrust.shape == (2, 61)
 
 
 def test_touchdown_speed_allowance_reproduces_the_ipopt_resolve(planar_plan):
-    """The IPOPT re-solve (5383 kg at 19.26 s) allowed |V_f| <= 1 m/s: so does
+    """An independent NLP re-solve (5383 kg at 19.26 s) allowed |V_f| <= 1 m/s: so does
     ``final_speed=1``; landing at rest (the default) costs about 18 kg more."""
     soft = fuel_optimal(ke.PlanarLander(), final_speed=1.0,
                         t_f_bracket=(planar_plan.t_f - 0.5, planar_plan.t_f + 0.5))
@@ -111,7 +115,8 @@ def test_glide_slope_is_respected():
 
 # ---------------------------------------------------------------- vertical: bang-bang
 def test_bang_bang_matches_references(vertical_bang_bang):
-    """REFERENCES.md s.4: 4740.8 kg, t_f 20.59 s, switch at 8.02 s from 3000 m / -200 m/s."""
+    """4740.8 kg, t_f 20.59 s, switch at 8.02 s from 3000 m / -200 m/s (an independent
+    NLP re-solve with inverse-square gravity gives the same)."""
     bb = vertical_bang_bang
     assert bb.fuel == pytest.approx(4740.8, abs=0.5)
     assert bb.t_f == pytest.approx(20.59, abs=0.01)
