@@ -44,11 +44,17 @@ def flown_altitude(lander, plan, refine=20):
 
 
 def _check_above_ground(lander, plan):
+    """The planned path is >= 0 by construction; flown on the nonlinear model (thrust,
+    not thrust acceleration, linear between nodes; drag and gravity not frozen) it differs
+    by the discretization error, about a millimetre where a plan skims the ground
+    (h0 = 51 m at 204.5 m/s level toward a pad 810 m away: -1 mm at t = 8.8 s), so it
+    may go below 0 by at most ``ground_tol`` = 1 cm before the last interval."""
+    ground_tol = 0.01
     d = lander.n_dims
     _, h_plan = hermite_path(plan, d - 1, 2 * d - 1)
     assert h_plan.min() >= -1e-6  # the planned continuous path, by construction
     tt, h = flown_altitude(lander, plan)
-    below = np.flatnonzero(h < 0.0)
+    below = np.flatnonzero(h < -ground_tol)
     # the flown path first reaches the ground in the last interval, not before
     assert below.size == 0 or tt[below[0]] > plan.t[-2], (tt[below[0]], h.min())
 
@@ -78,6 +84,7 @@ def test_vertical_plan_stays_above_ground(h0, v0):
 @example(h0=3135.0, speed=281.0, gamma=-65.9, target=1000.0)  # steep and fast
 @example(h0=200.0, speed=60.0, gamma=-10.0, target=1000.0)    # low, far from the pad
 @example(h0=2022.5, speed=73.9, gamma=4.3, target=1000.0)     # climbing at the start
+@example(h0=51.0, speed=204.5, gamma=0.0, target=810.5)       # skims the ground
 def test_planar_plan_stays_above_ground(h0, speed, gamma, target):
     lander = ke.PlanarLander()
     try:

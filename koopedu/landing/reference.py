@@ -61,7 +61,8 @@ def _check_lander(lander):
 
 def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
                  t_f: float | None = None, t_f_bracket: tuple[float, float] | None = None,
-                 n_intervals: int = 60, n_nodes: int | None = None, t_f_step: float = 0.05, t_f_tol: float = 0.01,
+                 n_intervals: int = 60, n_nodes: int | None = None,
+                 t_f_step: float = 0.05, t_f_tol: float = 0.01,
                  fuel_rtol: float = 1e-3, max_iter: int = 15,
                  glide_slope_deg: float | None = None, final_speed: float = 0.0,
                  solver: str = "CLARABEL",

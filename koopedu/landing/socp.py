@@ -38,7 +38,9 @@ altitude (and of h -+ tan(gamma) (x - x_pad) for the glide slope) are linear in 
 states, so the continuous path of the discretized dynamics stays above the ground (and
 inside the cone) by construction, not only at the nodes. The rows are exact on the last
 interval of a landing at rest (there b_2 = b_3 = 0 and the cubic is >= 0 if and only if
-b_0, b_1 >= 0), conservative elsewhere.
+b_0, b_1 >= 0), conservative elsewhere: at an inner node they ask h_k >= dt |v_k| / 3.
+They also imply the node rows b_0 = h_k >= 0, which are therefore not written, so the
+problem has N - 1 rows more than one constrained at the nodes only.
 """
 
 from __future__ import annotations
@@ -86,8 +88,8 @@ def build_problem(d: int, N: int, glide: bool):
         w[1:] == w[:-1] - P["dz0"] - P["adt_half"] * (sigma[:-1] + sigma[1:]),
         r[:, 0] == P["r0"], v[:, 0] == P["v0"], w[0] == 0.0,
         r[:, N] == P["rf"], v[:, N] >= P["vf_lo"], v[:, N] <= P["vf_hi"],
-        # above ground at the nodes (b_0, b_3) and between them (b_1, b_2)
-        h >= 0.0,
+        # above ground between the nodes (b_1, b_2 >= 0); at the nodes too, since at an
+        # inner node the two rows add up to 2 h_k >= 0 (h_0 >= 0 and h_N = 0 are given)
         h[:-1] + P["dt_3"] * vh[:-1] >= 0.0,
         h[1:] - P["dt_3"] * vh[1:] >= 0.0,
         sigma >= cp.multiply(P["c_lo"], 1.0 - w + 0.5 * cp.square(w)),
@@ -107,7 +109,7 @@ def build_problem(d: int, N: int, glide: bool):
         for s in (1.0, -1.0):
             g = h - s * P["tan_gs"] * r[0, :] + s * P["tan_xp"]
             g_dot_dt_3 = P["dt_3"] * vh - s * P["dt3_tan"] * v[0, :]  # dt g' / 3
-            cons += [g >= 0.0, g[:-1] + g_dot_dt_3[:-1] >= 0.0, g[1:] - g_dot_dt_3[1:] >= 0.0]
+            cons += [g[0] >= 0.0, g[:-1] + g_dot_dt_3[:-1] >= 0.0, g[1:] - g_dot_dt_3[1:] >= 0.0]
     cost = P["dt"] * (cp.sum(sigma) - 0.5 * sigma[0] - 0.5 * sigma[N])
     prob = cp.Problem(cp.Minimize(cost), cons)
     return prob, P, dict(r=r, v=v, u=u, sigma=sigma, w=w)
@@ -206,10 +208,9 @@ def split_state(lander: Lander, x0):
     return x0[0:1].copy(), x0[1:2].copy(), float(x0[2])
 
 
-def _bind(P, lander, x0, target, t_f, N, a_ext, glide_slope_deg, final_speed):
-    """Write every parameter of one solve (so no earlier solve's values can leak in).
-
-    Returns the node times (N+1,) and z0 (N+1,)."""
+def _bind(P, lander, x0, target, t_f, N, glide_slope_deg, final_speed):
+    """Write every parameter of a fixed-t_f problem but the external acceleration (so no
+    earlier solve's values can leak in). Returns the node times (N+1,) and z0 (N+1,)."""
     p = lander.params
     r0, v0, m0 = split_state(lander, x0)
     d = r0.size
@@ -245,9 +246,13 @@ def _bind(P, lander, x0, target, t_f, N, a_ext, glide_slope_deg, final_speed):
         P["tan_gs"].value = tan_gs
         P["tan_xp"].value = tan_gs * target
         P["dt3_tan"].value = tan_gs * dt / 3.0
+    return t, z0
+
+
+def _bind_external(P, a_ext, dt):
+    """The external-acceleration terms of the discretized dynamics, from a_ext (d, N+1)."""
     P["dv_ext"].value = 0.5 * dt * (a_ext[:, :-1] + a_ext[:, 1:])
     P["dr_ext"].value = dt * dt * (a_ext[:, :-1] / 3.0 + a_ext[:, 1:] / 6.0)
-    return t, z0
 
 
 def solve_fixed_tf(problem, lander, x0, target, t_f, N, a_ext, *, glide_slope_deg,
@@ -265,8 +270,10 @@ def solve_fixed_tf(problem, lander, x0, target, t_f, N, a_ext, *, glide_slope_de
     fuel_prev = None
     sol = None
     n_solves = 0
+    # the problem is checked out to this search alone: bind it once per t_f
+    t, z0 = _bind(P, lander, x0, target, t_f, N, glide_slope_deg, final_speed)
     for it in range(1, max_iter + 1):
-        t, z0 = _bind(P, lander, x0, target, t_f, N, a_ext, glide_slope_deg, final_speed)
+        _bind_external(P, a_ext, t_f / N)
         n_solves += 1
         try:
             prob.solve(solver=solver, **SOLVER_OPTIONS.get(solver.upper(), {}))
