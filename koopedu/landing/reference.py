@@ -121,9 +121,10 @@ def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
     Returns
     -------
     LandingPlan
-        ``.fuel`` (kg), ``.t_f`` (s), node times ``.t`` (N+1,), states ``.x`` (n, N+1) and
-        thrust ``.thrust`` (m, N+1) (N), columns are time; ``.x_check`` (n, N+1) is the
-        plan flown on the nonlinear model. Its thrust and states are always finite.
+        ``.fuel`` (kg), ``.t_f`` (s), node times ``.t`` (N+1,), states ``.x`` (n, N+1)
+        and thrust ``.thrust`` (m, N+1) (N = ``n_intervals``; columns are time);
+        ``.x_check`` (n, N+1) is the plan flown on the nonlinear model. Its thrust and
+        states are always finite.
 
     Raises
     ------
