@@ -59,7 +59,8 @@ def _check_above_ground(lander, plan):
     assert below.size == 0 or tt[below[0]] > plan.t[-2], (tt[below[0]], h.min())
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, derandomize=True,  # each example costs ~0.5 s:
+          suppress_health_check=[HealthCheck.too_slow])         # the same ones every run
 @given(h0=st.floats(20.0, 3000.0), v0=st.floats(-250.0, -1.0))
 @example(h0=1279.6, v0=-8.1)   # slow: the old plan throttled below thrust_min and dipped 11 m
 @example(h0=1877.1, v0=-21.9)
@@ -78,7 +79,8 @@ def test_vertical_plan_stays_above_ground(h0, v0):
     assert plan.fuel_check == pytest.approx(plan.fuel, rel=1e-3)
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=8, deadline=None, derandomize=True,  # each example costs ~0.5 s:
+          suppress_health_check=[HealthCheck.too_slow])         # the same ones every run
 @given(h0=st.floats(50.0, 3000.0), speed=st.floats(10.0, 330.0),
        gamma=st.floats(-89.0, 10.0), target=st.floats(-200.0, 1200.0))
 @example(h0=3135.0, speed=281.0, gamma=-65.9, target=1000.0)  # steep and fast
@@ -143,13 +145,15 @@ def test_nested_search_does_not_overwrite_the_outer_one(monkeypatch):
 
 
 def test_concurrent_searches_agree_with_separate_ones():
+    # t_f near each start's optimum (20.59 s, 13.50 s), where the plan is well determined
     one = ke.VerticalLander()
-    starts = [one.initial_state(3000.0, -200.0), one.initial_state(2000.0, -150.0)]
-    alone = [fuel_optimal(one, x0, t_f=22.0) for x0 in starts]
+    starts = [one.initial_state(3000.0, -200.0), one.initial_state(1500.0, -200.0)]
+    t_fs = [21.0, 14.0]
+    alone = [fuel_optimal(one, x0, t_f=tf) for x0, tf in zip(starts, t_fs, strict=True)]
     out = [None, None]
 
     def work(i):
-        out[i] = fuel_optimal(one, starts[i], t_f=22.0)
+        out[i] = fuel_optimal(one, starts[i], t_f=t_fs[i])
 
     threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
     for th in threads:
@@ -203,6 +207,8 @@ def test_bad_vehicle_bounds_are_named(fields, name):
     for lander in (ke.VerticalLander(_hacked(**fields)), ke.PlanarLander(_hacked(**fields))):
         with pytest.raises(ValueError, match=name):
             fuel_optimal(lander, t_f=20.0)
+    with pytest.raises(ValueError, match=name):
+        ke.landing.bang_bang(ke.VerticalLander(_hacked(**fields)))
 
 
 def test_nonsense_arguments_are_named():

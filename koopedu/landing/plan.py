@@ -10,7 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["LandingPlan"]
+from .._validation import check_nonnegative, check_positive
+
+__all__ = ["LandingPlan", "check_vehicle"]
 
 
 @dataclass
@@ -97,3 +99,25 @@ class LandingPlan:
         return (f"{self.method} {self.kind}: fuel {self.fuel:.1f} kg, t_f {self.t_f:.3f} s, "
                 f"check on the nonlinear model: miss {self.position_error:.2f} m, "
                 f"|v_f| {self.velocity_error:.2f} m/s, fuel {self.fuel_check:.1f} kg")
+
+
+def check_vehicle(p) -> None:
+    """Raise a ValueError naming the field unless the vehicle parameters ``p`` (a
+    :class:`~koopedu.systems.lander.LanderParams`) are finite and ordered.
+
+    ``LanderParams`` validates itself when built; a hand-modified or duck-typed copy must
+    not reach a solver as inf, NaN or inverted bounds (cvxpy would report "infeasible",
+    an integrator would return NaN)."""
+    for name in ("m0", "m_dry", "isp", "g0", "thrust_max"):
+        check_positive(getattr(p, name), f"lander.params.{name}")
+    for name in ("thrust_min", "s_ref", "c_d", "rho0", "beta", "g"):
+        check_nonnegative(getattr(p, name), f"lander.params.{name}")
+    if p.thrust_min > p.thrust_max:
+        raise ValueError(f"`lander.params.thrust_min` must be <= `lander.params.thrust_max`, "
+                         f"got {p.thrust_min!r} > {p.thrust_max!r}")
+    if p.m_dry > p.m0:
+        raise ValueError(f"`lander.params.m_dry` must be <= `lander.params.m0`, got "
+                         f"{p.m_dry!r} > {p.m0!r}")
+    if np.isnan(float(p.planet_radius)) or float(p.planet_radius) <= 0:
+        raise ValueError(f"`lander.params.planet_radius` must be > 0 (inf: constant gravity), "
+                         f"got {p.planet_radius!r}")

@@ -28,7 +28,7 @@ import numpy as np
 
 from .._validation import check_int, check_nonnegative, check_positive
 from ..systems.lander import Lander, PlanarLander, VerticalLander
-from .plan import LandingPlan
+from .plan import LandingPlan, check_vehicle
 from .socp import PROBLEMS, external_accel, solve_fixed_tf, split_state
 from .vertical_optimum import bang_bang
 
@@ -41,22 +41,7 @@ def _check_lander(lander):
     if not isinstance(lander, (VerticalLander, PlanarLander)):
         raise ValueError(f"`lander` must be a VerticalLander or PlanarLander instance, got "
                          f"{lander!r}")
-    # LanderParams validates itself when built; a hand-modified or duck-typed copy must not
-    # reach the solver as inf, NaN or inverted bounds (cvxpy would report "infeasible")
-    p = lander.params
-    for name in ("m0", "m_dry", "isp", "g0", "thrust_max"):
-        check_positive(getattr(p, name), f"lander.params.{name}")
-    for name in ("thrust_min", "s_ref", "c_d", "rho0", "beta", "g"):
-        check_nonnegative(getattr(p, name), f"lander.params.{name}")
-    if p.thrust_min > p.thrust_max:
-        raise ValueError(f"`lander.params.thrust_min` must be <= `lander.params.thrust_max`, "
-                         f"got {p.thrust_min!r} > {p.thrust_max!r}")
-    if p.m_dry > p.m0:
-        raise ValueError(f"`lander.params.m_dry` must be <= `lander.params.m0`, got "
-                         f"{p.m_dry!r} > {p.m0!r}")
-    if np.isnan(float(p.planet_radius)) or float(p.planet_radius) <= 0:
-        raise ValueError(f"`lander.params.planet_radius` must be > 0 (inf: constant gravity), "
-                         f"got {p.planet_radius!r}")
+    check_vehicle(lander.params)
 
 
 def fuel_optimal(lander: Lander, x0=None, *, target: float | None = None,
