@@ -131,6 +131,15 @@ class ProblemCache:
         ``build(*key)`` returns a new problem.
     maxsize : int
         Most idle problems kept.
+
+    Examples
+    --------
+    >>> cache = ProblemCache(lambda *key: object(), maxsize=2)
+    >>> with cache.checkout(("a",)) as p1, cache.checkout(("a",)) as p2:
+    ...     p1 is p2                      # in use: a second copy is built
+    False
+    >>> len(cache), cache.builds
+    (2, 2)
     """
 
     def __init__(self, build: Callable, maxsize: int = 8):

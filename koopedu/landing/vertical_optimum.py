@@ -50,6 +50,15 @@ def bang_bang(lander: VerticalLander, x0=None, *, n_samples: int = 200,
         (a step), ``x`` (3, K+1) and ``thrust`` (1, K+1) are sampled on both arcs
         (columns are time, K+1 = 2 ``n_samples``, or ``n_samples`` when t_s = 0).
 
+    Examples
+    --------
+    >>> import koopedu as ke
+    >>> bb = ke.landing.bang_bang(ke.VerticalLander())   # 3000 m, -200 m/s
+    >>> round(bb.fuel, 1), round(bb.switch_time, 2), round(bb.t_f, 2)
+    (4740.8, 8.02, 20.59)
+    >>> bb.t.shape, bb.x.shape, bb.thrust.shape
+    ((400,), (3, 400), (1, 400))
+
     Raises
     ------
     ValueError
