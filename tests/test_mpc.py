@@ -151,7 +151,8 @@ def test_soft_output_bound_becomes_a_slack_when_violated():
     sparse = SparseMPC(model, Np, solver_options=TIGHT_CLARABEL, **kw)
     np.testing.assert_allclose(dense.control_from(z0, ref), sparse.control_from(z0, ref),
                                atol=1e-5)
-    assert dense.last.ok and dense.last.slack[0] > 1e-3
+    assert dense.last.ok and dense.last.slack.shape == (1, Np)
+    assert np.max(dense.last.slack) > 1e-3
     np.testing.assert_allclose(dense.last.slack, sparse.last.slack, atol=1e-5)
     hard = KoopmanMPC(model, Np, soft=False, **kw)
     with pytest.raises(MPCFailure):
@@ -246,7 +247,7 @@ def test_infeasible_hard_problem_reports_its_status(path, solver):
     soft = KoopmanMPC(fb.model, 5, Q=1.0, R=1.0, u_min=-0.01, u_max=0.01, y_max=-5.0,
                       output=[0], path=path, solver=solver)
     soft.control(np.zeros(2), [0.0])
-    assert soft.last.ok and soft.last.slack[0] > 4.9
+    assert soft.last.ok and np.all(soft.last.slack[0] > 4.9)   # every step, by its own slack
 
 
 # ----------------------------------------------------------------- argument checks

@@ -1,35 +1,35 @@
-"""Pieces shared by every MPC in koopedu: the solve record, the failure exception, and
-the argument checks for weights, bounds and references.
+"""Pieces shared by every MPC in koopedu: the solve record, the failure exception, the
+one function that turns a raw solver result into that record (:func:`settle`), and the
+reference check.
 
-Every controller has the same small interface, which is what :func:`koopedu.closed_loop`
-uses (Algorithm 1 and the thesis's open-loop and re-initialized modes, 3.5-3.6):
+Every controller follows one protocol, which is what :func:`koopedu.closed_loop` uses
+(Algorithm 1 and the thesis's open-loop and re-initialized modes, 3.5-3.6):
 
+    controller.reset(x0=None)               # forget warm starts and the fallback plan
     s  = controller.initial_state(x)        # internal state from a measured plant state
     u0 = controller.control_from(s, y_ref)  # solve the MPC problem from internal state s
     s  = controller.predict_state(s, u0)    # propagate the internal state one step
     y  = controller.output_of(s)            # the tracked outputs the controller believes in
+    controller.last                         # the MPCSolution of the latest solve
+    controller.horizon, controller.n_outputs
 
-and ``controller.control(x, y_ref)`` is ``control_from(initial_state(x), y_ref)``.
-For Koopman MPC the internal state is the lifted state z = psi(x); for nonlinear MPC it
-is the predicted plant state.
+``controller.control(x, y_ref)`` is ``control_from(initial_state(x), y_ref)`` and
+returns u_0, shape (m,); a failed solve raises :class:`MPCFailure` or applies the
+shifted previous plan (``on_failure``). For Koopman MPC the internal state is the lifted
+state z = psi(x); for nonlinear MPC it is the predicted plant state.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._validation import (
-    ShapeError,
-    as_array,
-    check_choice,
-    check_nonnegative,
-    check_positive,
-    check_psd,
-)
+from .._validation import ShapeError, as_array, check_choice
 
-__all__ = ["MPCSolution", "MPCFailure"]
+__all__ = ["MPCSolution", "MPCFailure", "SolverResult", "settle"]
 
 ON_FAILURE = ("raise", "fallback")
 
@@ -41,26 +41,32 @@ class MPCSolution:
     Attributes
     ----------
     u : array, shape (m, Np)
-        The optimal input sequence u_0 ... u_{Np-1}. If the solve failed: the fallback
-        sequence with ``on_failure="fallback"``, NaN with ``on_failure="raise"``.
+        The optimal input sequence u_0 ... u_{Np-1} (columns are time). If the solve
+        failed: the fallback sequence with ``on_failure="fallback"``, NaN with
+        ``on_failure="raise"``. Always finite when ``ok`` is True.
     y_pred : array, shape (p, Np+1)
         The predicted tracked outputs y_0 ... y_Np under ``u``.
     status : str
         The solver's own status (e.g. ``"solved"``, ``"optimal"``, ``"infeasible"``,
         ``"Solve_Succeeded"``).
     ok : bool
-        Whether the solver reported success.
+        Whether the solve succeeded: the solver reported success and ``u`` is finite.
     solve_time : float
         Wall-clock time of :meth:`control_from`, seconds (building the linear term, the
         solver call and unpacking; not the lift).
     cost : float
         The tracking cost (3.5) of ``u`` along the prediction (slack penalty excluded).
-    slack : array, shape (n_slack,)
-        Output-constraint violations used by soft constraints (zeros if none).
+    slack : array, shape (n_con, Np)
+        Output-bound violations s_{i,j} of the soft constraints, one column per step
+        i = 1..Np (shape (0, Np) without soft bounds; NaN if the solve failed).
     fallback : bool
         True if ``u`` is the fallback sequence (the solve failed).
     iterations : int or None
         Solver iterations, if the solver reports them.
+    warm : bool or None
+        True if the solver started from the previous solution with its warm-start
+        settings, False for a cold start (first solve, after a failure or a reset);
+        None where the solver makes no such distinction.
     """
 
     u: np.ndarray
@@ -69,9 +75,10 @@ class MPCSolution:
     ok: bool
     solve_time: float
     cost: float = float("nan")
-    slack: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    slack: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     fallback: bool = False
     iterations: int | None = None
+    warm: bool | None = None
 
     @property
     def u0(self) -> np.ndarray:
@@ -80,7 +87,7 @@ class MPCSolution:
 
 
 class MPCFailure(RuntimeError):
-    """An MPC solve failed (infeasible, iteration limit, solver error).
+    """An MPC solve failed (infeasible, iteration limit, solver error, non-finite input).
 
     Attributes
     ----------
@@ -93,59 +100,131 @@ class MPCFailure(RuntimeError):
         self.solution = solution
 
 
-def weight_matrix(W, size: int, name: str) -> np.ndarray:
-    """A weight as a (size, size) PSD matrix: a scalar (times I), a diagonal (size,), or a matrix."""
-    W = as_array(W, name, ndim=(0, 1, 2))
-    if W.ndim == 0:
-        W = float(W) * np.eye(size)
-    elif W.ndim == 1:
-        if W.shape != (size,):
-            raise ShapeError(f"`{name}` must be a scalar, shape ({size},) or ({size}, {size}), "
-                             f"found {W.shape}")
-        W = np.diag(W)
-    elif W.shape != (size, size):
-        raise ShapeError(f"`{name}` must be a scalar, shape ({size},) or ({size}, {size}), "
-                         f"found {W.shape}")
-    check_psd(W, name)
-    return 0.5 * (W + W.T)
+@dataclass
+class SolverResult:
+    """What a controller's solver call produced, before any policy is applied.
+
+    Attributes
+    ----------
+    u : array, shape (m, Np), or None
+        The solver's input sequence (None if it returned none).
+    status : str
+        The solver's status string.
+    ok : bool
+        Whether the solver itself reported success.
+    slack : array, shape (n_con, Np), optional
+        The slacks of the soft output bounds (None: none).
+    iterations : int or None
+    warm : bool or None
+        Whether warm-start settings were used (see :class:`MPCSolution`).
+    """
+
+    u: np.ndarray | None
+    status: str
+    ok: bool
+    slack: np.ndarray | None = None
+    iterations: int | None = None
+    warm: bool | None = None
 
 
-def bound_vector(b, size: int, name: str, default: float) -> np.ndarray:
-    """A bound as a (size,) vector: None -> ``default`` (+-inf), scalars broadcast; NaN rejected."""
-    if b is None:
-        return np.full(size, default)
-    b = as_array(b, name, ndim=(0, 1), finite=False)
-    if np.any(np.isnan(b)):
-        raise ValueError(f"`{name}` contains NaN")
-    if b.ndim == 0:
-        return np.full(size, float(b))
-    if b.shape != (size,):
-        raise ShapeError(f"`{name}` must be a scalar or have shape ({size},), found {b.shape}")
-    return b.copy()
+def check_on_failure(on_failure: str) -> str:
+    return check_choice(on_failure, "on_failure", ON_FAILURE)
 
 
-def check_lower_upper(lo: np.ndarray, hi: np.ndarray, name_lo: str, name_hi: str) -> None:
-    if np.any(lo > hi):
-        i = int(np.argmax(lo > hi))
-        raise ValueError(f"`{name_lo}` must be <= `{name_hi}`, got {lo[i]:g} > {hi[i]:g} "
-                         f"(entry {i})")
+def settle(result: SolverResult, *, horizon: int, u_min, u_max, on_failure: str,
+           previous: np.ndarray | None, predict: Callable[[np.ndarray], np.ndarray],
+           cost: Callable[[np.ndarray, np.ndarray], float] | None = None,
+           n_slack_rows: int = 0, started: float | None = None,
+           who: str = "MPC") -> MPCSolution:
+    """The one place where a raw solver result becomes an :class:`MPCSolution`, and where
+    the failure policy is applied; no controller returns a non-finite input as a success.
 
+    A result counts as a success only if the solver said so *and* its ``u`` has shape
+    (m, Np) and is finite (a non-finite "solved" plan is a failure whose status says
+    so). A success is clipped to [u_min, u_max] (solver round-off) and returned. A
+    failure with ``on_failure="fallback"`` returns the shifted previous plan
+    (:func:`fallback_sequence`) with ``ok=False, fallback=True``; with ``"raise"`` it
+    raises :class:`MPCFailure` carrying a record whose ``u`` is NaN.
 
-def row_indices(rows, n_rows: int, name: str) -> list[int]:
-    """Validate a selection of rows (int or sequence of ints) of a matrix with n_rows rows."""
-    if rows is None:
-        return list(range(n_rows))
-    idx = [rows] if np.isscalar(rows) else list(rows)
-    if len(idx) == 0:
-        raise ValueError(f"`{name}` must select at least one row")
-    out = []
-    for i in idx:
-        if isinstance(i, bool) or not float(i).is_integer() or not 0 <= int(i) < n_rows:
-            raise ValueError(f"`{name}` entries must be integers in [0, {n_rows}), got {i!r}")
-        out.append(int(i))
-    if len(set(out)) != len(out):
-        raise ValueError(f"`{name}` has repeated rows: {out}")
-    return out
+    Parameters
+    ----------
+    result : SolverResult
+    horizon : int
+        Np, the number of input columns.
+    u_min, u_max : arrays, shape (m,)
+        The input box (entries may be -inf / +inf).
+    on_failure : {"raise", "fallback"}
+    previous : array, shape (m, Np), or None
+        The plan applied at the previous step (what the fallback shifts).
+    predict : callable
+        ``predict(U)`` -> predicted outputs, shape (p, Np+1), for a finite U (m, Np).
+    cost : callable, optional
+        ``cost(Y, U)`` -> the tracking cost (3.5); NaN if omitted.
+    n_slack_rows : int
+        n_con, the rows of the slack record (NaN-filled on failure).
+    started : float, optional
+        ``time.perf_counter()`` at the start of the step, for ``solve_time``.
+    who : str
+        The controller's name, for the failure message.
+
+    Returns
+    -------
+    MPCSolution
+
+    Raises
+    ------
+    MPCFailure
+        If the solve failed and ``on_failure="raise"``.
+    ValueError
+        If ``result.u`` has the wrong shape (a bug in the calling controller).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> res = SolverResult(u=np.array([[np.inf, 0.0]]), status="solved", ok=True)
+    >>> sol = settle(res, horizon=2, u_min=np.array([-1.0]), u_max=np.array([1.0]),
+    ...              on_failure="fallback", previous=np.array([[0.5, 0.25]]),
+    ...              predict=lambda U: np.zeros((1, 3)))
+    >>> sol.ok, sol.fallback, sol.u.tolist()
+    (False, True, [[0.25, 0.25]])
+    """
+    on_failure = check_on_failure(on_failure)
+    u_min = np.asarray(u_min, float)
+    u_max = np.asarray(u_max, float)
+    m, Np = u_min.shape[0], int(horizon)
+    status, ok = str(result.status), bool(result.ok)
+    U = None
+    if result.u is not None:
+        U = np.asarray(result.u, dtype=float)
+        if U.shape != (m, Np):
+            raise ShapeError(f"`result.u` must have shape ({m}, {Np}), found {U.shape}")
+    if ok and (U is None or not np.all(np.isfinite(U))):
+        ok = False
+        status = f"{status} (non-finite input: treated as a failure)"
+    if ok:
+        U = np.clip(U, u_min[:, None], u_max[:, None])
+        slack = (np.zeros((n_slack_rows, Np)) if result.slack is None
+                 else np.asarray(result.slack, float).reshape(n_slack_rows, Np))
+    else:
+        slack = np.full((n_slack_rows, Np), np.nan)
+        if on_failure == "fallback":
+            U = fallback_sequence(previous, m, Np, u_min, u_max)
+        else:                                    # no input at all: never a silent garbage u
+            U = np.full((m, Np), np.nan)
+    if np.all(np.isfinite(U)):
+        Y = np.asarray(predict(U), float)
+    else:
+        Y = np.full_like(np.asarray(predict(np.zeros((m, Np))), float), np.nan)
+    sol = MPCSolution(u=U, y_pred=Y, status=status, ok=ok,
+                      solve_time=0.0 if started is None else time.perf_counter() - started,
+                      cost=float("nan") if cost is None else float(cost(Y, U)), slack=slack,
+                      fallback=not ok and on_failure == "fallback",
+                      iterations=result.iterations, warm=result.warm)
+    if not ok and on_failure == "raise":
+        raise MPCFailure(f"{who}: the solve failed with status {status!r}; pass "
+                         "on_failure='fallback' to apply the shifted previous plan instead",
+                         sol)
+    return sol
 
 
 def reference_matrix(y_ref, p: int, horizon: int) -> np.ndarray:
@@ -173,46 +252,6 @@ def reference_matrix(y_ref, p: int, horizon: int) -> np.ndarray:
     if ref.shape[1] == 1:
         ref = np.repeat(ref, Np + 1, axis=1)
     return ref
-
-
-def set_tracking_problem(ctrl, n_rows: int, m: int, *, output, Q, R, QN, u_min, u_max,
-                         y_min, y_max, constrained, soft, soft_weight, soft_linear) -> None:
-    """Validate and store the tracking problem (3.5) that every MPC here shares.
-
-    Sets on ``ctrl``: ``output`` and ``p`` (tracked rows of the state or of C, of
-    ``n_rows``), the weights ``Q``, ``R``, ``QN`` (``QN`` defaults to ``Q``), the input box
-    ``u_min``, ``u_max`` (shape (m,)), the bounded rows ``constrained`` (default: the
-    tracked ones) with ``n_con``, ``y_min``, ``y_max``, ``has_output_bounds``, and the
-    soft-constraint settings ``soft``, ``soft_weight``, ``soft_linear``, ``n_slack``.
-    """
-    ctrl.output = row_indices(output, n_rows, "output")
-    ctrl.p = len(ctrl.output)
-    ctrl.Q = weight_matrix(Q, ctrl.p, "Q")
-    ctrl.R = weight_matrix(R, m, "R")
-    ctrl.QN = ctrl.Q.copy() if QN is None else weight_matrix(QN, ctrl.p, "QN")
-    ctrl.u_min = bound_vector(u_min, m, "u_min", -np.inf)
-    ctrl.u_max = bound_vector(u_max, m, "u_max", np.inf)
-    check_lower_upper(ctrl.u_min, ctrl.u_max, "u_min", "u_max")
-    ctrl.has_output_bounds = y_min is not None or y_max is not None
-    if ctrl.has_output_bounds:
-        ctrl.constrained = row_indices(ctrl.output if constrained is None else constrained,
-                                       n_rows, "constrained")
-    else:
-        if constrained is not None:
-            raise ValueError("`constrained` given without `y_min` or `y_max`")
-        ctrl.constrained = []
-    ctrl.n_con = len(ctrl.constrained)
-    ctrl.y_min = bound_vector(y_min, ctrl.n_con, "y_min", -np.inf)
-    ctrl.y_max = bound_vector(y_max, ctrl.n_con, "y_max", np.inf)
-    check_lower_upper(ctrl.y_min, ctrl.y_max, "y_min", "y_max")
-    ctrl.soft = bool(soft)
-    ctrl.soft_weight = check_positive(soft_weight, "soft_weight")
-    ctrl.soft_linear = check_nonnegative(soft_linear, "soft_linear")   # NaN/inf rejected
-    ctrl.n_slack = ctrl.n_con if (ctrl.soft and ctrl.has_output_bounds) else 0
-
-
-def check_on_failure(on_failure: str) -> str:
-    return check_choice(on_failure, "on_failure", ON_FAILURE)
 
 
 def fallback_sequence(previous: np.ndarray | None, m: int, Np: int, u_min: np.ndarray,

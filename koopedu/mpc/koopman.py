@@ -16,31 +16,24 @@ vectors, and one warm-started QP solve whose size does not depend on the lift di
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import scipy.sparse as sp
 
-from .._validation import (
-    ShapeError,
-    as_array,
-    check_choice,
-    check_int,
-)
-from ._common import (
-    MPCFailure,
-    MPCSolution,
-    check_on_failure,
-    fallback_sequence,
-    reference_matrix,
-    set_tracking_problem,
-    tracking_cost,
-)
+from .._validation import check_choice
+from ._common import SolverResult
+from ._linear import LinearMPC
 from .condense import (
     condensed_cost,
     constraint_matrices,
     output_prediction_matrices,
     prediction_matrices,
+)
+from .solvers import (
+    check_cvxpy_solver,
+    check_keys,
+    check_options_dict,
+    daqp_settings,
+    osqp_settings,
 )
 
 __all__ = ["KoopmanMPC"]
@@ -56,153 +49,7 @@ OSQP_DEFAULTS = dict(eps_abs=1e-8, eps_rel=1e-8, polishing=False, max_iter=50000
 CVXPY_OSQP_DEFAULTS = dict(eps_abs=1e-8, eps_rel=1e-8, polishing=False, max_iter=50000)
 
 
-def _model_parts(model):
-    """(A, B, C, lift) of a KoopmanPredictor-like object, validated."""
-    for attr in ("A", "B", "C", "lift"):
-        if not hasattr(model, attr):
-            raise ValueError(f"`model` must be a KoopmanPredictor (with A, B, C and lift), "
-                             f"got {type(model).__name__} without `{attr}`")
-    A = as_array(model.A, "model.A", ndim=2)
-    B = as_array(model.B, "model.B", ndim=2)
-    C = as_array(model.C, "model.C", ndim=2)
-    N = A.shape[0]
-    if A.shape != (N, N) or B.shape[0] != N or C.shape[1] != N:
-        raise ShapeError(f"`model` has inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}")
-    if not callable(model.lift):
-        raise ValueError("`model.lift` must be callable x (n,) -> z (N,)")
-    return A, B, C, model.lift
-
-
-class _LinearMPC:
-    """Arguments, checks and the controller interface shared by the dense and sparse
-    Koopman MPCs (see :class:`KoopmanMPC` for the parameters)."""
-
-    def __init__(self, model, horizon: int, *, Q, R, QN=None, u_min=None, u_max=None,
-                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
-                 soft_weight: float = 1e5, soft_linear: float = 1e4, on_failure: str = "raise"):
-        A, B, C, lift = _model_parts(model)
-        self.model = model
-        self.A, self.B, self.C, self.lift = A, B, C, lift
-        self.N, self.m = B.shape
-        self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
-        set_tracking_problem(self, C.shape[0], self.m, output=output, Q=Q, R=R, QN=QN,
-                             u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
-                             constrained=constrained, soft=soft, soft_weight=soft_weight,
-                             soft_linear=soft_linear)
-        self.Cy = C[self.output]
-        self.Cc = C[self.constrained] if self.constrained else np.zeros((0, self.N))
-        self.on_failure = check_on_failure(on_failure)
-        self.last: MPCSolution | None = None
-        self._previous_u: np.ndarray | None = None
-
-    # ------------------------------------------------------------ controller interface
-    @property
-    def n_outputs(self) -> int:
-        """p, the number of tracked outputs (rows of the reference)."""
-        return self.p
-
-    def initial_state(self, x) -> np.ndarray:
-        """z_0 = psi(x): the lifted state of a measured plant state x (n,) (Algorithm 1, line 3)."""
-        x = as_array(x, "x", ndim=1)
-        z = np.asarray(self.lift(x), dtype=float).reshape(-1)
-        if z.shape != (self.N,):
-            raise ShapeError(f"the lift must map `x` to shape ({self.N},), found {z.shape}")
-        return z
-
-    def predict_state(self, z, u) -> np.ndarray:
-        """The predictor's next lifted state A z + B u (used by the open-loop modes, 3.5-3.6)."""
-        return self.A @ z + self.B @ np.atleast_1d(np.asarray(u, float))
-
-    def output_of(self, z) -> np.ndarray:
-        """The tracked outputs y = C[output] z, shape (p,)."""
-        return self.Cy @ z
-
-    def control(self, x, y_ref) -> np.ndarray:
-        """u_0 for the measured state x: lift, solve, return the first input (Algorithm 1).
-
-        Parameters
-        ----------
-        x : array, shape (n,)
-            Measured plant state.
-        y_ref : array, shape (p, Np+1) or (p,)
-            Reference r_0 ... r_Np for the tracked outputs (a (p,) vector is held constant).
-
-        Returns
-        -------
-        u0 : array, shape (m,)
-            See :attr:`last` for the whole solve record (:class:`MPCSolution`).
-        """
-        return self.control_from(self.initial_state(x), y_ref)
-
-    def control_from(self, z0, y_ref) -> np.ndarray:
-        """u_0 for a given initial lifted state z_0 (N,), e.g. the controller's own prediction.
-
-        Raises :class:`MPCFailure` if the solve fails and ``on_failure="raise"``; with
-        ``on_failure="fallback"`` returns the first input of the shifted previous plan and
-        records the failure in :attr:`last` (``fallback=True``).
-        """
-        t0 = time.perf_counter()
-        z0 = np.asarray(z0, dtype=float).reshape(-1)
-        if z0.shape != (self.N,):
-            raise ShapeError(f"`z0` must have shape ({self.N},), found {z0.shape}")
-        if not np.all(np.isfinite(z0)):
-            raise ValueError("`z0` contains NaN or infinite entries")
-        ref = reference_matrix(y_ref, self.p, self.Np)
-        U, slack, status, ok, iters = self._solve(z0, ref)
-        return self._finish(t0, z0, ref, U, slack, status, ok, iters)
-
-    def reset(self) -> None:
-        """Forget the previous solution (warm start and fallback plan)."""
-        self.last = None
-        self._previous_u = None
-
-    # ------------------------------------------------------------ helpers
-    def _predict_outputs(self, z0, U) -> np.ndarray:
-        """y_0 ... y_Np under U (m, Np), shape (p, Np+1).
-
-        The dense form uses its stacked output maps, Y = Ay z_0 + By U (O(Np N) work); the
-        sparse form simulates the predictor.
-        """
-        if getattr(self, "_Ay", None) is not None:
-            Yv = self._Ay @ z0 + self._By @ U.T.reshape(-1)
-            return Yv.reshape(self.Np + 1, self.p).T
-        Y = np.empty((self.p, self.Np + 1))
-        z = z0
-        Y[:, 0] = self.Cy @ z
-        for i in range(self.Np):
-            z = self.A @ z + self.B @ U[:, i]
-            Y[:, i + 1] = self.Cy @ z
-        return Y
-
-    def _finish(self, t0, z0, ref, U, slack, status, ok, iters) -> np.ndarray:
-        if ok:
-            # Clip the solver's round-off (<= its tolerance) so u never leaves its bounds.
-            U = np.clip(U.reshape(self.Np, self.m).T, self.u_min[:, None], self.u_max[:, None])
-        elif self.on_failure == "fallback":
-            U = fallback_sequence(self._previous_u, self.m, self.Np, self.u_min, self.u_max)
-        else:                                     # no input at all: never a silent garbage u
-            U = np.full((self.m, self.Np), np.nan)
-        if not ok:
-            slack = np.full(self.n_slack, np.nan)
-        Y = self._predict_outputs(z0, U)
-        sol = MPCSolution(u=U, y_pred=Y, status=status, ok=ok,
-                          solve_time=time.perf_counter() - t0,
-                          cost=tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
-                          slack=np.asarray(slack, float), fallback=not ok, iterations=iters)
-        self.last = sol
-        if not ok and self.on_failure == "raise":
-            sol.fallback = False
-            raise MPCFailure(f"{type(self).__name__}: the solve failed with status {status!r}; "
-                             "pass on_failure='fallback' to apply the shifted previous plan "
-                             "instead", sol)
-        self._previous_u = U
-        return sol.u0
-
-    def _solve(self, z0, ref):  # pragma: no cover - abstract
-        raise NotImplementedError
-
-
-class KoopmanMPC(_LinearMPC):
+class KoopmanMPC(LinearMPC):
     """Dense (condensed) Koopman MPC, thesis (2.42)-(2.44) with the tracking cost (3.5).
 
     J = sum_{i=0}^{Np-1} [(y_i - r_i)^T Q (y_i - r_i) + u_i^T R u_i] + (y_Np - r_Np)^T QN (y_Np - r_Np),
@@ -231,15 +78,21 @@ class KoopmanMPC(_LinearMPC):
     constrained : int or sequence of int, optional
         Rows of C bounded by y_min/y_max; default ``output``.
     soft : bool
-        Output bounds are soft (default): one slack s_j >= 0 per constrained output, shared
-        over the horizon (y - s <= y_max, y + s >= y_min), penalized by
-        ``soft_weight * ||s||^2 + soft_linear * sum(s)``, so a disturbed state never makes
-        the QP infeasible. ``soft=False`` makes them hard. Input bounds are always hard.
+        Output bounds are soft (default True): one slack s_{i,j} >= 0 per step i = 1..Np
+        and constrained output j (y_{i,j} - s_{i,j} <= y_max_j, y_{i,j} + s_{i,j} >=
+        y_min_j), penalized by ``sum(soft_weight * s**2 + soft_linear * s)``, so a
+        disturbed state never makes the QP infeasible and a violation at some steps
+        leaves the bound in force at the others. ``soft=False`` makes them hard. Input
+        bounds are always hard.
     soft_weight, soft_linear : float
-        Quadratic and linear slack penalties (defaults 1e5 and 1e4). The linear term makes
-        the penalty exact: the bound is met exactly whenever it can be and the linear
-        weight exceeds the constraint's multiplier (raise it if a feasible bound is
-        slightly violated with large Q).
+        The l2 and l1 slack weights (defaults 1e5 and 1e4). The l1 term makes the penalty
+        exact: whenever the hard problem is feasible the soft one returns its solution,
+        provided ``soft_linear`` exceeds every multiplier of the bound rows. That
+        threshold is per step, so it does not grow with the horizon; it scales with Q and
+        R (see :mod:`koopedu.mpc.problem`): raise it if a feasible bound is slightly
+        violated with large Q.
+    problem : TrackingProblem, optional
+        A ready-made tracking problem instead of the keywords Q ... soft_linear.
     path : {"direct", "cvxpy"}
         ``"direct"`` (default) hands the precomputed QP straight to ``solver``;
         ``"cvxpy"`` solves the same QP as a CVXPY problem compiled once (DPP), whose
@@ -250,12 +103,20 @@ class KoopmanMPC(_LinearMPC):
         For ``path="cvxpy"``: any installed CVXPY QP solver name (default ``"OSQP"``).
     solver_options : dict, optional
         Passed to the solver (OSQP settings, DAQP settings, or ``problem.solve`` keywords).
+        Unknown solver names and option keys raise a ValueError here, at construction,
+        listing the valid ones.
     on_failure : {"raise", "fallback"}
         What a failed solve does: raise :class:`MPCFailure` (default), or apply the shifted
         previous plan and record the failure in :attr:`last`.
 
     Attributes
     ----------
+    problem : TrackingProblem
+        The frozen cost, bounds and soft-constraint settings; ``Q``, ``R``, ``QN``,
+        ``u_min``, ``u_max``, ``y_min``, ``y_max``, ``output``, ``constrained``,
+        ``soft``, ``soft_weight``, ``soft_linear`` are read-only views of it.
+    n_var : int
+        Variables of the dense QP: m Np inputs plus n_con Np slacks if the bounds are soft.
     Abar, Bbar : arrays (2.44), shapes ((Np+1) N, N) and ((Np+1) N, m Np)
     H : array (m Np, m Np); G : array (N, m Np); D : array (m Np, (Np+1) p)
         The dense cost U^T H U + (G^T z_0 + D r)^T U (2.42)-(2.43).
@@ -273,7 +134,7 @@ class KoopmanMPC(_LinearMPC):
     :func:`koopedu.closed_loop` runs the thesis's open-loop (3.5) and periodically
     re-initialized (3.6) modes. Online work per step: the lift, h = G^T z_0 + D r and the
     free output response (matrix-vector products), one warm-started QP solve of m Np
-    variables (plus one slack per bounded output), independent of N.
+    variables (plus one slack per step and soft-bounded output), independent of N.
 
     Examples
     --------
@@ -286,24 +147,27 @@ class KoopmanMPC(_LinearMPC):
     ((1,), 'solved', True)
     """
 
-    def __init__(self, model, horizon: int = 100, *, Q, R, QN=None, u_min=None, u_max=None,
-                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
-                 soft_weight: float = 1e5, soft_linear: float = 1e4, path: str = "direct",
+    def __init__(self, model, horizon: int = 100, *, Q=None, R=None, QN=None, u_min=None,
+                 u_max=None, y_min=None, y_max=None, output=None, constrained=None,
+                 soft: bool | None = None, soft_weight: float | None = None,
+                 soft_linear: float | None = None, problem=None, path: str = "direct",
                  solver: str | None = None, solver_options: dict | None = None,
                  on_failure: str = "raise"):
-        super().__init__(model, horizon, Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max,
-                         y_min=y_min, y_max=y_max, output=output, constrained=constrained,
-                         soft=soft, soft_weight=soft_weight, soft_linear=soft_linear,
-                         on_failure=on_failure)
+        super().__init__(model, horizon, problem=problem, Q=Q, R=R, QN=QN, u_min=u_min,
+                         u_max=u_max, y_min=y_min, y_max=y_max, output=output,
+                         constrained=constrained, soft=soft, soft_weight=soft_weight,
+                         soft_linear=soft_linear, on_failure=on_failure)
         self.path = check_choice(path, "path", PATHS)
-        if solver_options is not None and not isinstance(solver_options, dict):
-            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
-        self.solver_options = dict(solver_options or {})
+        self.solver_options = check_options_dict(solver_options)
         if self.path == "direct":
             self.solver = check_choice("daqp" if solver is None else str(solver).lower(),
                                        "solver", DIRECT_SOLVERS)
+            check_keys(self.solver_options,
+                       osqp_settings() if self.solver == "osqp" else daqp_settings(),
+                       self.solver.upper())
         else:
-            self.solver = "OSQP" if solver is None else str(solver).upper()
+            self.solver = check_cvxpy_solver("OSQP" if solver is None else solver,
+                                             self.solver_options)
         self._build_offline()
         if self.path == "direct":
             self._setup_direct()
@@ -334,10 +198,14 @@ class KoopmanMPC(_LinearMPC):
         self._ymax_t = np.tile(self.y_max, Np)
         self._umin_t = np.tile(self.u_min, Np)
         self._umax_t = np.tile(self.u_max, Np)
-        self.n_var = m * Np + self.n_slack
+        self.n_var = m * Np + self.n_slack           # U, then one slack per step and bound
 
     def _qp_data(self):
         """The QP 0.5 x^T P x + q^T x, l <= [I; Ag] x <= u over x = [U; s] (slacks s last).
+
+        s = [s_1; ...; s_Np] is time-major like the constrained outputs
+        y_c = [y_c,1; ...; y_c,Np] = Ayc z_0 + Byc U, so the soft rows are
+        [Byc, -I] x <= y_max - Ayc z_0 and [Byc, I] x >= y_min - Ayc z_0.
 
         Returns P (dense), the general rows Ag, and a function mapping (z0, r) to (q, lg, ug),
         the only data that change online.
@@ -351,7 +219,7 @@ class KoopmanMPC(_LinearMPC):
         elif ns == 0:                                   # hard: y_min <= y_c <= y_max
             Ag = self._Byc.copy()
         else:                                           # soft: y_c - s <= y_max, y_c + s >= y_min
-            S = np.kron(np.ones((Np, 1)), np.eye(q))
+            S = np.eye(ns)                              # one slack per step and bound
             Ag = np.vstack([np.hstack([self._Byc, -S]), np.hstack([self._Byc, S])])
         q_slack = np.full(ns, self.soft_linear)
         big = np.inf
@@ -415,11 +283,7 @@ class KoopmanMPC(_LinearMPC):
             if flag < 0:
                 raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H "
                                  "positive definite? Try R > 0 or solver='osqp'.")
-            if self.solver_options:
-                unknown = sorted(set(self.solver_options) - set(self._daqp.settings))
-                if unknown:                     # DAQP itself ignores unknown keys silently
-                    raise ValueError(f"`solver_options` has unknown DAQP settings {unknown}; "
-                                     f"valid keys are {sorted(self._daqp.settings)}")
+            if self.solver_options:             # keys checked in __init__ (DAQP ignores typos)
                 self._daqp.settings = {**self._daqp.settings, **self.solver_options}
 
     _DAQP_STATUS = {1: "solved", 2: "solved (soft)", -1: "infeasible", -2: "cycling",
@@ -431,7 +295,6 @@ class KoopmanMPC(_LinearMPC):
         if self.path == "cvxpy":
             return self._solve_cvxpy(z0, r)
         qv, lg, ug = self._online(z0, r)
-        nU = self.m * self.Np
         if self.solver == "osqp":
             self._osqp.update(q=qv, l=np.clip(np.concatenate([self._lb, lg]), -_INF, _INF),
                               u=np.clip(np.concatenate([self._ub, ug]), -_INF, _INF))
@@ -444,7 +307,7 @@ class KoopmanMPC(_LinearMPC):
         else:
             keep = self._daqp_keep
             if not np.all(keep) and (np.any(lg[~keep] > 1e-9) or np.any(ug[~keep] < -1e-9)):
-                return None, None, "infeasible", False, 0    # 0 outside [l, u] for every U
+                return SolverResult(None, "infeasible", False, iterations=0)  # 0 outside [l, u]
             lg, ug = lg[keep], ug[keep]
             self._daqp.update(f=qv,
                               bupper=np.concatenate([self._daqp_ub, np.clip(ug, -_INF, _INF)]),
@@ -454,9 +317,15 @@ class KoopmanMPC(_LinearMPC):
             ok = flag > 0 and bool(np.all(np.isfinite(x)))
             iters = int(info.get("iterations", -1))
         if not ok:
-            return None, None, status, False, iters
-        x = np.asarray(x, float)
-        return x[:nU], x[nU:], status, True, iters
+            return SolverResult(None, status, False, iterations=iters)
+        return self._result(np.asarray(x, float), status, iters)
+
+    def _result(self, x, status, iters) -> SolverResult:
+        """Unstack x = [U; s] (time-major) into u (m, Np) and slack (n_con, Np)."""
+        nU, Np = self.m * self.Np, self.Np
+        U = x[:nU].reshape(Np, self.m).T
+        slack = x[nU:].reshape(Np, -1).T if self.n_slack else None
+        return SolverResult(U, status, True, slack=slack, iterations=iters)
 
     # ------------------------------------------------------------ CVXPY path
     def _setup_cvxpy(self) -> None:
@@ -482,10 +351,10 @@ class KoopmanMPC(_LinearMPC):
         s = None
         if q:
             yc = self._Byc @ U + y_free
-            if self.n_slack:
-                s = cp.Variable(q, nonneg=True, name="s")
+            if self.n_slack:                              # one slack per step and bound
+                s = cp.Variable(q * Np, nonneg=True, name="s")
                 cost = cost + self.soft_weight * cp.sum_squares(s) + self.soft_linear * cp.sum(s)
-                margin = cp.hstack([s] * Np) if Np > 1 else s
+                margin = s
             else:
                 margin = 0
             ymax_idx = np.flatnonzero(np.isfinite(self._ymax_t))
@@ -513,15 +382,15 @@ class KoopmanMPC(_LinearMPC):
         try:
             prob.solve(solver=self.solver, warm_start=True, **self._cp_opts)
         except cp.error.SolverError as exc:
-            return None, None, f"solver error: {exc}", False, None
+            return SolverResult(None, f"solver error: {exc}", False)
         status = str(prob.status)
         U = self._cp["U"].value
         ok = status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) and U is not None
         if not ok:
-            return None, None, status, False, None
-        s = self._cp["s"].value if self._cp["s"] is not None else np.zeros(0)
-        iters = getattr(prob.solver_stats, "num_iters", None)
-        return np.asarray(U, float), np.asarray(s, float), status, True, iters
+            return SolverResult(None, status, False)
+        x = np.concatenate([U, self._cp["s"].value if self._cp["s"] is not None else []])
+        return self._result(np.asarray(x, float), status,
+                            getattr(prob.solver_stats, "num_iters", None))
 
     def __repr__(self):
         return (f"KoopmanMPC(N={self.N}, m={self.m}, horizon={self.Np}, output={self.output}, "

@@ -12,6 +12,10 @@ Two methods:
     expression graph, several times faster to evaluate than MX), exact derivatives by
     automatic differentiation, warm-started from the previous solution shifted by one
     step (primal variables and multipliers). This is the fair, state-of-the-art baseline.
+    Two IPOPT instances are built: the cold one (default settings) for a solve that starts
+    from a rollout (the first step, after a failure or a reset), the warm one (IPOPT's
+    warm-start options, a small initial barrier parameter) only for solves that start
+    from the previous solution; ``last.warm`` records which ran.
 ``"slsqp"``
     Single shooting with ``scipy.optimize.minimize(method="SLSQP")``: only the inputs are
     variables, the cost simulates the model with numpy RK4, and gradients come from
@@ -31,12 +35,14 @@ from .._validation import as_array, check_choice, check_int, check_positive
 from ._common import (
     MPCFailure,
     MPCSolution,
+    SolverResult,
     check_on_failure,
-    fallback_sequence,
     reference_matrix,
-    set_tracking_problem,
+    settle,
     tracking_cost,
 )
+from .problem import ProblemView, problem_from
+from .solvers import check_ipopt_options, check_options_dict, check_slsqp_options
 
 __all__ = ["NonlinearMPC"]
 
@@ -58,7 +64,7 @@ IPOPT_WARM = {
 }
 
 
-class NonlinearMPC:
+class NonlinearMPC(ProblemView):
     """Nonlinear MPC on the true model, the baseline of thesis 3.5-3.6 (problem 2.41).
 
     Parameters
@@ -76,19 +82,24 @@ class NonlinearMPC:
         Hard input bounds.
     y_min, y_max : float or array (n_con,), optional
         Bounds on ``x[constrained]`` at i = 1..Np; soft by default, as in KoopmanMPC
-        (one slack per bounded state shared over the horizon).
+        (one slack per step and bounded state).
     output : int or sequence of int, optional
         Tracked states (rows of x); default all.
     constrained : int or sequence of int, optional
         Bounded states; default ``output``.
     soft, soft_weight, soft_linear
         As in :class:`koopedu.KoopmanMPC`.
+    problem : TrackingProblem, optional
+        A ready-made tracking problem (rows of x) instead of the keywords Q ... soft_linear.
     method : {"ipopt", "slsqp"}
     warm_start : bool
-        Start each solve from the previous solution shifted by one step (default True).
+        Start each solve from the previous solution shifted by one step (default True),
+        with IPOPT's warm-start settings; a solve with no previous solution is cold.
     solver_options : dict, optional
-        CasADi/IPOPT options (``"ipopt.tol"``, ...) for ``"ipopt"``; ``scipy`` options
-        (``maxiter``, ``ftol``) for ``"slsqp"``.
+        CasADi/IPOPT options (``"ipopt.tol"``, ...) for ``"ipopt"``, applied to the cold
+        and the warm solver; ``scipy`` options (``maxiter``, ``ftol``, ...) for
+        ``"slsqp"``. Unknown keys (and, for IPOPT, values it rejects) raise a ValueError
+        at construction.
     on_failure : {"raise", "fallback"}
         As in :class:`koopedu.KoopmanMPC`. IPOPT's "Solved_To_Acceptable_Level" counts as
         success (its status is recorded).
@@ -99,11 +110,12 @@ class NonlinearMPC:
     and re-initialized modes (3.5-3.6) apply to it as to Koopman MPC.
     """
 
-    def __init__(self, system, dt: float, horizon: int = 100, *, Q, R, QN=None, u_min=None,
-                 u_max=None, y_min=None, y_max=None, output=None, constrained=None,
-                 soft: bool = True, soft_weight: float = 1e5, soft_linear: float = 1e4,
-                 method: str = "ipopt", warm_start: bool = True,
-                 solver_options: dict | None = None, on_failure: str = "raise"):
+    def __init__(self, system, dt: float, horizon: int = 100, *, Q=None, R=None, QN=None,
+                 u_min=None, u_max=None, y_min=None, y_max=None, output=None,
+                 constrained=None, soft: bool | None = None, soft_weight: float | None = None,
+                 soft_linear: float | None = None, problem=None, method: str = "ipopt",
+                 warm_start: bool = True, solver_options: dict | None = None,
+                 on_failure: str = "raise"):
         for attr in ("n_states", "n_inputs", "step", "simulate"):
             if not hasattr(system, attr):
                 raise ValueError(f"`system` must be a koopedu ControlSystem, got "
@@ -112,15 +124,17 @@ class NonlinearMPC:
         self.dt = check_positive(dt, "dt")
         self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
         self.n, self.m = system.n_states, system.n_inputs
-        set_tracking_problem(self, self.n, self.m, output=output, Q=Q, R=R, QN=QN,
-                             u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
-                             constrained=constrained, soft=soft, soft_weight=soft_weight,
-                             soft_linear=soft_linear)
+        self.problem = problem_from(problem, self.n, self.m, dict(
+            Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
+            output=output, constrained=constrained, soft=soft, soft_weight=soft_weight,
+            soft_linear=soft_linear))
         self.method = check_choice(method, "method", METHODS)
         self.warm_start = bool(warm_start)
-        if solver_options is not None and not isinstance(solver_options, dict):
-            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
-        self.solver_options = dict(solver_options or {})
+        self.solver_options = check_options_dict(solver_options)
+        if self.method == "ipopt":
+            check_ipopt_options(self.solver_options)
+        else:
+            check_slsqp_options(self.solver_options)
         self.on_failure = check_on_failure(on_failure)
         self.last: MPCSolution | None = None
         self._previous_u: np.ndarray | None = None
@@ -129,10 +143,6 @@ class NonlinearMPC:
             self._build_ipopt()
 
     # ------------------------------------------------------------ controller interface
-    @property
-    def n_outputs(self) -> int:
-        return self.p
-
     def initial_state(self, x) -> np.ndarray:
         """The internal state is the plant state itself: x (n,)."""
         x = as_array(x, "x", ndim=1)
@@ -156,45 +166,36 @@ class NonlinearMPC:
         t0 = time.perf_counter()
         x0 = self.initial_state(x0)
         ref = reference_matrix(y_ref, self.p, self.Np)
-        X = None                    # predicted states, if the solver already has them
         if self.method == "ipopt":
-            U, slack, status, ok, iters = self._solve_ipopt(x0, ref)
-            if ok:                  # multiple shooting: the states are decision variables
-                X = self._warm["w"][:self.n * (self.Np + 1)].reshape(self.n, self.Np + 1,
-                                                                     order="F")
+            result, X = self._solve_ipopt(x0, ref)   # X: the solver's states (multiple shooting)
         else:
-            U, slack, status, ok, iters = self._solve_slsqp(x0, ref)
-        if ok:
-            self._previous_u = U
-        elif self.on_failure == "fallback":
-            U = fallback_sequence(self._previous_u, self.m, self.Np, self.u_min, self.u_max)
-            self._previous_u = U
+            result, X = self._solve_slsqp(x0, ref), None
+
+        def predict(U):
+            if X is not None and result.ok:
+                return X[self.output]
+            return self.system.simulate(x0, U, self.dt)[self.output]
+
+        try:
+            sol = settle(result, horizon=self.Np, u_min=self.u_min, u_max=self.u_max,
+                         on_failure=self.on_failure, previous=self._previous_u,
+                         predict=predict,
+                         cost=lambda Y, U: tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
+                         n_slack_rows=self.problem.n_slack_per_step, started=t0,
+                         who=f"NonlinearMPC ({self.method})")
+        except MPCFailure as exc:
+            self.last = exc.solution
+            self._warm = None                       # the next solve is a cold one
+            raise
+        if not sol.ok:
             self._warm = None
-        else:
-            U = np.full((self.m, self.Np), np.nan)
-            self._warm = None
-        if not ok:
-            slack = np.full(self.n_slack, np.nan)
-        if X is not None:
-            Y = X[self.output]
-        elif np.all(np.isfinite(U)):
-            Y = self.system.simulate(x0, U, self.dt)[self.output]
-        else:
-            Y = np.full((self.p, self.Np + 1), np.nan)
-        sol = MPCSolution(u=U, y_pred=Y, status=status, ok=ok,
-                          solve_time=time.perf_counter() - t0,
-                          cost=tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
-                          slack=np.asarray(slack, float), fallback=not ok and
-                          self.on_failure == "fallback", iterations=iters)
         self.last = sol
-        if not ok and self.on_failure == "raise":
-            raise MPCFailure(f"NonlinearMPC ({self.method}): the solve failed with status "
-                             f"{status!r}; pass on_failure='fallback' to apply the shifted "
-                             "previous plan instead", sol)
+        self._previous_u = sol.u
         return sol.u0
 
-    def reset(self) -> None:
-        """Forget the previous solution (warm start and fallback plan)."""
+    def reset(self, x0=None) -> None:
+        """Forget the previous solution (warm start and fallback plan); the next solve is
+        cold. ``x0`` is accepted for the common controller protocol and not needed here."""
         self.last = None
         self._previous_u = None
         self._warm = None
@@ -207,7 +208,7 @@ class NonlinearMPC:
         F = self.system.casadi_step(self.dt)              # RK4, SX
         X = ca.SX.sym("X", n, Np + 1)
         U = ca.SX.sym("U", m, Np)
-        S = ca.SX.sym("S", ns)
+        S = ca.SX.sym("S", self.problem.n_slack_per_step, Np)   # s_{i,j}: one per step
         x0 = ca.SX.sym("x0", n)
         Rf = ca.SX.sym("r", p, Np + 1)
         Qc, Rc, QNc = ca.DM(self.Q), ca.DM(self.R), ca.DM(self.QN)
@@ -229,22 +230,24 @@ class NonlinearMPC:
                 lbx_X[row, 1:] = self.y_min[j]
                 ubx_X[row, 1:] = self.y_max[j]
         elif ns:                                            # soft: y - s <= y_max, y + s >= y_min
-            J += self.soft_weight * ca.sumsqr(S) + self.soft_linear * ca.sum1(S)
+            J += self.soft_weight * ca.sumsqr(S) + self.soft_linear * ca.sum1(ca.vec(S))
             for j, row in enumerate(self.constrained):
-                g.append((X[row, 1:] - S[j]).T)
+                g.append((X[row, 1:] - S[j, :]).T)
                 lbg.append(np.full(Np, -np.inf))
                 ubg.append(np.full(Np, self.y_max[j]))
-                g.append((X[row, 1:] + S[j]).T)
+                g.append((X[row, 1:] + S[j, :]).T)
                 lbg.append(np.full(Np, self.y_min[j]))
                 ubg.append(np.full(Np, np.inf))
-        w = ca.vertcat(ca.vec(X), ca.vec(U), S)
+        w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(S))
         par = ca.vertcat(x0, ca.vec(Rf))
-        opts = dict(IPOPT_DEFAULTS)
-        if self.warm_start:
-            opts.update(IPOPT_WARM)
-        opts.update(self.solver_options)
         nlp = {"x": w, "p": par, "f": J, "g": ca.vertcat(*g)}
-        self._nlp = ca.nlpsol("nmpc", "ipopt", nlp, opts)
+        # Cold settings for solves from a rollout, warm-start settings only for solves
+        # from the shifted previous solution (CasADi fixes options when it builds a solver).
+        cold = {**IPOPT_DEFAULTS, **self.solver_options}
+        self._nlp = ca.nlpsol("nmpc", "ipopt", nlp, cold)
+        self._nlp_warm = (ca.nlpsol("nmpc_warm", "ipopt", nlp,
+                                    {**IPOPT_DEFAULTS, **IPOPT_WARM, **self.solver_options})
+                          if self.warm_start else None)
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         self._lbx = np.concatenate([lbx_X.reshape(-1, order="F"),
@@ -260,11 +263,13 @@ class NonlinearMPC:
             w = self._warm["w"]
             X = w[:n * (Np + 1)].reshape(n, Np + 1, order="F")
             U = w[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
-            S = w[n * (Np + 1) + m * Np:]
+            S = w[n * (Np + 1) + m * Np:].reshape(-1, Np, order="F")
             Xs = np.hstack([X[:, 1:], X[:, -1:]])
             Xs[:, 0] = x0
             Us = np.hstack([U[:, 1:], U[:, -1:]])
-            w0 = np.concatenate([Xs.reshape(-1, order="F"), Us.reshape(-1, order="F"), S])
+            Ss = np.hstack([S[:, 1:], S[:, -1:]])
+            w0 = np.concatenate([Xs.reshape(-1, order="F"), Us.reshape(-1, order="F"),
+                                 Ss.reshape(-1, order="F")])
             lam_x, lam_g = self._warm["lam_x"], self._warm["lam_g"]
             # shift the multipliers of the stage blocks the same way
             lx_X = lam_x[:n * (Np + 1)].reshape(n, Np + 1, order="F")
@@ -283,32 +288,36 @@ class NonlinearMPC:
         w0 = np.concatenate([X.reshape(-1, order="F"), U.reshape(-1, order="F"), np.zeros(ns)])
         return w0, None, None
 
-    def _solve_ipopt(self, x0, ref):
+    def _solve_ipopt(self, x0, ref) -> tuple[SolverResult, np.ndarray | None]:
+        """One IPOPT solve: the warm solver from the shifted previous solution, else the
+        cold one from a rollout. Returns the result and the predicted states (n, Np+1)."""
         n, m, Np = self.n, self.m, self.Np
         w0, lam_x, lam_g = self._initial_guess(x0)
+        warm = lam_x is not None
+        solver = self._nlp_warm if warm else self._nlp
         args = dict(x0=w0, p=np.concatenate([x0, ref.reshape(-1, order="F")]), lbx=self._lbx,
                     ubx=self._ubx, lbg=self._lbg, ubg=self._ubg)
-        if lam_x is not None:
+        if warm:
             args.update(lam_x0=lam_x, lam_g0=lam_g)
         try:
-            res = self._nlp(**args)
+            res = solver(**args)
         except RuntimeError as exc:
-            return None, None, f"error: {exc}", False, None
-        stats = self._nlp.stats()
+            return SolverResult(None, f"error: {exc}", False, warm=warm), None
+        stats = solver.stats()
         status = str(stats.get("return_status", "unknown"))
         ok = bool(stats.get("success", False)) or status == "Solved_To_Acceptable_Level"
         w = np.asarray(res["x"], float).reshape(-1)
         ok = ok and bool(np.all(np.isfinite(w)))
         iters = stats.get("iter_count")
         if not ok:
-            return None, None, status, False, iters
+            return SolverResult(None, status, False, iterations=iters, warm=warm), None
         self._warm = {"w": w, "lam_x": np.asarray(res["lam_x"], float).reshape(-1),
                       "lam_g": np.asarray(res["lam_g"], float).reshape(-1)}
+        X = w[:n * (Np + 1)].reshape(n, Np + 1, order="F")
         U = w[n * (Np + 1):n * (Np + 1) + m * Np].reshape(m, Np, order="F")
-        # IPOPT may relax bounds by ~1e-8 (bound_push); the applied input never leaves them
-        U = np.clip(U, self.u_min[:, None], self.u_max[:, None])
-        S = w[n * (Np + 1) + m * Np:]
-        return U, S, status, True, iters
+        S = w[n * (Np + 1) + m * Np:].reshape(-1, Np, order="F")
+        # IPOPT may relax bounds by ~1e-8 (bound_push); settle() clips u back into them
+        return SolverResult(U, status, True, slack=S, iterations=iters, warm=warm), X
 
     # ------------------------------------------------------------ SLSQP, single shooting
     def _slsqp_cost(self, v, x0, ref):
@@ -318,17 +327,18 @@ class NonlinearMPC:
         if not np.all(np.isfinite(X)):
             return 1e20
         J = tracking_cost(X[self.output], ref, U, self.Q, self.R, self.QN)
-        if ns:
+        if ns:                                # one slack per step and bound
             s = v[m * Np:]
             J += self.soft_weight * float(s @ s) + self.soft_linear * float(np.sum(s))
         return J
 
     def _slsqp_constraints(self, v, x0):
-        """Output bounds as g(v) >= 0: [y_max + s - y; y - y_min + s] over i = 1..Np."""
+        """Output bounds as g(v) >= 0: [y_max + s - y; y - y_min + s] over i = 1..Np, with
+        v = [U (time-major); s] and s the (n_con, Np) slacks flattened row by row."""
         m, Np, ns = self.m, self.Np, self.n_slack
         U = v[:m * Np].reshape(Np, m).T
         Y = self.system.simulate(x0, U, self.dt)[self.constrained, 1:]
-        s = v[m * Np:][:, None] if ns else 0.0
+        s = v[m * Np:].reshape(-1, Np) if ns else 0.0
         parts = []
         up = np.isfinite(self.y_max)
         lo = np.isfinite(self.y_min)
@@ -336,11 +346,12 @@ class NonlinearMPC:
         parts.append((Y - (self.y_min[:, None] - s))[lo].ravel())
         return np.concatenate(parts)
 
-    def _solve_slsqp(self, x0, ref):
+    def _solve_slsqp(self, x0, ref) -> SolverResult:
         from scipy.optimize import minimize
 
         m, Np, ns = self.m, self.Np, self.n_slack
-        if self.warm_start and self._previous_u is not None:
+        warm = self.warm_start and self._previous_u is not None
+        if warm:
             U0 = np.hstack([self._previous_u[:, 1:], self._previous_u[:, -1:]])
         else:
             U0 = np.zeros((m, Np))
@@ -357,12 +368,11 @@ class NonlinearMPC:
         res = minimize(self._slsqp_cost, v0, args=(x0, ref), method="SLSQP", bounds=bounds,
                        constraints=cons, options=opts)
         status = str(res.message)
-        ok = bool(res.success) and bool(np.all(np.isfinite(res.x)))
-        if not ok:
-            return None, None, status, False, int(res.nit)
+        if not res.success:
+            return SolverResult(None, status, False, iterations=int(res.nit), warm=warm)
         U = res.x[:m * Np].reshape(Np, m).T
-        U = np.clip(U, self.u_min[:, None], self.u_max[:, None])
-        return U, res.x[m * Np:], status, True, int(res.nit)
+        return SolverResult(U, status, True, slack=res.x[m * Np:].reshape(-1, Np) if ns else None,
+                            iterations=int(res.nit), warm=warm)
 
     def __repr__(self):
         return (f"NonlinearMPC({self.system.name}, horizon={self.Np}, output={self.output}, "

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .koopman import _LinearMPC
+from ._common import SolverResult
+from ._linear import LinearMPC
+from .solvers import check_cvxpy_solver, check_options_dict
 
 __all__ = ["SparseMPC"]
 
@@ -22,7 +24,7 @@ def _sqrtm_psd(W: np.ndarray) -> np.ndarray:
     return (V * np.sqrt(np.clip(w, 0.0, None))) @ V.T
 
 
-class SparseMPC(_LinearMPC):
+class SparseMPC(LinearMPC):
     """Koopman MPC in the sparse form (2.39), solved with CVXPY.
 
         minimize    sum_{i<Np} (y_i - r_i)^T Q (y_i - r_i) + u_i^T R u_i + (y_Np - r_Np)^T QN (y_Np - r_Np)
@@ -30,14 +32,19 @@ class SparseMPC(_LinearMPC):
                     u_min <= u_i <= u_max,    y_min <= C[constrained] z_i <= y_max (i >= 1)
         parameter   z_0 = psi(x_k)
 
+    With soft bounds (the default) the output rows become y_min - s_i <= C[constrained] z_i
+    <= y_max + s_i with one slack vector s_i >= 0 per step i = 1..Np, and the cost gains
+    sum_i soft_weight ||s_i||^2 + soft_linear sum(s_i), exactly as in the dense form.
+
     Parameters are those of :class:`koopedu.KoopmanMPC` (``model, horizon, Q, R, QN,
     u_min, u_max, y_min, y_max, output, constrained, soft, soft_weight, soft_linear,
-    on_failure``), plus
+    problem, on_failure``), plus
 
     solver : str
-        CVXPY solver (default ``"CLARABEL"``, an interior-point method: accurate, not fast).
+        CVXPY solver (default ``"CLARABEL"``, an interior-point method: accurate, not fast);
+        an unknown or uninstalled name raises a ValueError at construction.
     solver_options : dict, optional
-        Keywords for ``problem.solve``.
+        Keywords for ``problem.solve``; unknown keys raise a ValueError at construction.
 
     Notes
     -----
@@ -45,18 +52,17 @@ class SparseMPC(_LinearMPC):
     problem whose size grows with N.
     """
 
-    def __init__(self, model, horizon: int = 100, *, Q, R, QN=None, u_min=None, u_max=None,
-                 y_min=None, y_max=None, output=None, constrained=None, soft: bool = True,
-                 soft_weight: float = 1e5, soft_linear: float = 1e4, solver: str = "CLARABEL",
+    def __init__(self, model, horizon: int = 100, *, Q=None, R=None, QN=None, u_min=None,
+                 u_max=None, y_min=None, y_max=None, output=None, constrained=None,
+                 soft: bool | None = None, soft_weight: float | None = None,
+                 soft_linear: float | None = None, problem=None, solver: str = "CLARABEL",
                  solver_options: dict | None = None, on_failure: str = "raise"):
-        super().__init__(model, horizon, Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max,
-                         y_min=y_min, y_max=y_max, output=output, constrained=constrained,
-                         soft=soft, soft_weight=soft_weight, soft_linear=soft_linear,
-                         on_failure=on_failure)
-        if solver_options is not None and not isinstance(solver_options, dict):
-            raise ValueError(f"`solver_options` must be a dict, got {type(solver_options).__name__}")
-        self.solver = str(solver).upper()
-        self.solver_options = dict(solver_options or {})
+        super().__init__(model, horizon, problem=problem, Q=Q, R=R, QN=QN, u_min=u_min,
+                         u_max=u_max, y_min=y_min, y_max=y_max, output=output,
+                         constrained=constrained, soft=soft, soft_weight=soft_weight,
+                         soft_linear=soft_linear, on_failure=on_failure)
+        self.solver_options = check_options_dict(solver_options)
+        self.solver = check_cvxpy_solver(solver, self.solver_options)
         self._build()
 
     def _build(self) -> None:
@@ -67,7 +73,7 @@ class SparseMPC(_LinearMPC):
         U = cp.Variable((m, Np), name="u")
         z0 = cp.Parameter(N, name="z0")
         r = cp.Parameter((p, Np + 1), name="r")
-        s = cp.Variable(q, nonneg=True, name="s") if self.n_slack else None
+        s = cp.Variable((q, Np), nonneg=True, name="s") if self.n_slack else None
         cons = [Z[:, 0] == z0]
         cost = 0
         # (y - r)^T Q (y - r) = ||Q^(1/2) (y - r)||^2: a sum of squares keeps the problem DPP
@@ -86,7 +92,7 @@ class SparseMPC(_LinearMPC):
         for i in range(1, Np + 1):
             for j in range(q):
                 yc = self.Cc[j] @ Z[:, i]
-                slack = s[j] if s is not None else 0
+                slack = s[j, i - 1] if s is not None else 0     # one slack per step
                 if np.isfinite(self.y_max[j]):
                     cons.append(yc <= self.y_max[j] + slack)
                 if np.isfinite(self.y_min[j]):
@@ -104,14 +110,15 @@ class SparseMPC(_LinearMPC):
         try:
             prob.solve(solver=self.solver, **self.solver_options)
         except cp.error.SolverError as exc:
-            return None, None, f"solver error: {exc}", False, None
+            return SolverResult(None, f"solver error: {exc}", False)
         status = str(prob.status)
         Uv = self._cp["U"].value
         if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or Uv is None:
-            return None, None, status, False, None
-        s = self._cp["s"].value if self._cp["s"] is not None else np.zeros(0)
-        # time-major stacking U = [u_0; ...; u_{Np-1}], as the dense form
-        return np.asarray(Uv, float).T.reshape(-1), np.asarray(s, float), status, True, None
+            return SolverResult(None, status, False)
+        s = self._cp["s"].value if self._cp["s"] is not None else None
+        return SolverResult(np.asarray(Uv, float), status, True,
+                            slack=None if s is None else np.asarray(s, float),
+                            iterations=getattr(prob.solver_stats, "num_iters", None))
 
     def __repr__(self):
         return f"SparseMPC(N={self.N}, m={self.m}, horizon={self.Np}, solver={self.solver!r})"

@@ -1,0 +1,158 @@
+"""What the dense and sparse Koopman MPCs share: the model's parts, the tracking problem
+and the controller protocol (see :mod:`koopedu.mpc._common`)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .._validation import ShapeError, as_array, check_int
+from ._common import (
+    MPCFailure,
+    MPCSolution,
+    SolverResult,
+    check_on_failure,
+    reference_matrix,
+    settle,
+    tracking_cost,
+)
+from .problem import ProblemView, problem_from
+
+__all__ = ["LinearMPC", "model_parts"]
+
+
+def model_parts(model):
+    """(A, B, C, lift) of a KoopmanPredictor-like object, validated."""
+    for attr in ("A", "B", "C", "lift"):
+        if not hasattr(model, attr):
+            raise ValueError(f"`model` must be a KoopmanPredictor (with A, B, C and lift), "
+                             f"got {type(model).__name__} without `{attr}`")
+    A = as_array(model.A, "model.A", ndim=2)
+    B = as_array(model.B, "model.B", ndim=2)
+    C = as_array(model.C, "model.C", ndim=2)
+    N = A.shape[0]
+    if A.shape != (N, N) or B.shape[0] != N or C.shape[1] != N:
+        raise ShapeError(f"`model` has inconsistent shapes A {A.shape}, B {B.shape}, C {C.shape}")
+    if not callable(model.lift):
+        raise ValueError("`model.lift` must be callable x (n,) -> z (N,)")
+    return A, B, C, model.lift
+
+
+class LinearMPC(ProblemView):
+    """Arguments, checks and the controller protocol shared by the dense and sparse
+    Koopman MPCs (see :class:`koopedu.KoopmanMPC` for the parameters).
+
+    Subclasses implement ``_solve(z0, ref) -> SolverResult`` with ``u`` of shape (m, Np)
+    and ``slack`` of shape (n_con, Np) (columns are steps i = 1..Np).
+    """
+
+    def __init__(self, model, horizon: int, *, problem=None, Q=None, R=None, QN=None,
+                 u_min=None, u_max=None, y_min=None, y_max=None, output=None,
+                 constrained=None, soft=None, soft_weight=None, soft_linear=None,
+                 on_failure: str = "raise"):
+        A, B, C, lift = model_parts(model)
+        self.model = model
+        self.A, self.B, self.C, self.lift = A, B, C, lift
+        self.N, self.m = B.shape
+        self.horizon = self.Np = check_int(horizon, "horizon", minimum=1)
+        self.problem = problem_from(problem, C.shape[0], self.m, dict(
+            Q=Q, R=R, QN=QN, u_min=u_min, u_max=u_max, y_min=y_min, y_max=y_max,
+            output=output, constrained=constrained, soft=soft, soft_weight=soft_weight,
+            soft_linear=soft_linear))
+        self.Cy = C[self.output]
+        self.Cc = C[self.constrained] if self.constrained else np.zeros((0, self.N))
+        self.on_failure = check_on_failure(on_failure)
+        self.last: MPCSolution | None = None
+        self._previous_u: np.ndarray | None = None
+
+    # ------------------------------------------------------------ controller protocol
+    def initial_state(self, x) -> np.ndarray:
+        """z_0 = psi(x): the lifted state of a measured plant state x (n,) (Algorithm 1, line 3)."""
+        x = as_array(x, "x", ndim=1)
+        z = np.asarray(self.lift(x), dtype=float).reshape(-1)
+        if z.shape != (self.N,):
+            raise ShapeError(f"the lift must map `x` to shape ({self.N},), found {z.shape}")
+        return z
+
+    def predict_state(self, z, u) -> np.ndarray:
+        """The predictor's next lifted state A z + B u (used by the open-loop modes, 3.5-3.6)."""
+        return self.A @ z + self.B @ np.atleast_1d(np.asarray(u, float))
+
+    def output_of(self, z) -> np.ndarray:
+        """The tracked outputs y = C[output] z, shape (p,)."""
+        return self.Cy @ z
+
+    def control(self, x, y_ref) -> np.ndarray:
+        """u_0 for the measured state x: lift, solve, return the first input (Algorithm 1).
+
+        Parameters
+        ----------
+        x : array, shape (n,)
+            Measured plant state.
+        y_ref : array, shape (p, Np+1) or (p,)
+            Reference r_0 ... r_Np for the tracked outputs (a (p,) vector is held constant).
+
+        Returns
+        -------
+        u0 : array, shape (m,)
+            See :attr:`last` for the whole solve record (:class:`MPCSolution`).
+        """
+        return self.control_from(self.initial_state(x), y_ref)
+
+    def control_from(self, z0, y_ref) -> np.ndarray:
+        """u_0 for a given initial lifted state z_0 (N,), e.g. the controller's own prediction.
+
+        Raises :class:`MPCFailure` if the solve fails and ``on_failure="raise"``; with
+        ``on_failure="fallback"`` returns the first input of the shifted previous plan and
+        records the failure in :attr:`last` (``fallback=True``). A plan the solver calls
+        solved but which is not finite is a failure (:func:`koopedu.mpc._common.settle`).
+        """
+        t0 = time.perf_counter()
+        z0 = np.asarray(z0, dtype=float).reshape(-1)
+        if z0.shape != (self.N,):
+            raise ShapeError(f"`z0` must have shape ({self.N},), found {z0.shape}")
+        if not np.all(np.isfinite(z0)):
+            raise ValueError("`z0` contains NaN or infinite entries")
+        ref = reference_matrix(y_ref, self.p, self.Np)
+        result = self._solve(z0, ref)
+        try:
+            sol = settle(result, horizon=self.Np, u_min=self.u_min, u_max=self.u_max,
+                         on_failure=self.on_failure, previous=self._previous_u,
+                         predict=lambda U: self._predict_outputs(z0, U),
+                         cost=lambda Y, U: tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
+                         n_slack_rows=self.problem.n_slack_per_step, started=t0,
+                         who=type(self).__name__)
+        except MPCFailure as exc:
+            self.last = exc.solution
+            raise
+        self.last = sol
+        self._previous_u = sol.u
+        return sol.u0
+
+    def reset(self, x0=None) -> None:
+        """Forget the previous solution (warm start and fallback plan); ``x0`` is accepted
+        for the common controller protocol and not needed here."""
+        self.last = None
+        self._previous_u = None
+
+    # ------------------------------------------------------------ helpers
+    def _predict_outputs(self, z0, U) -> np.ndarray:
+        """y_0 ... y_Np under U (m, Np), shape (p, Np+1).
+
+        The dense form uses its stacked output maps, Y = Ay z_0 + By U (O(Np N) work); the
+        sparse form simulates the predictor.
+        """
+        if getattr(self, "_Ay", None) is not None:
+            Yv = self._Ay @ z0 + self._By @ U.T.reshape(-1)
+            return Yv.reshape(self.Np + 1, self.p).T
+        Y = np.empty((self.p, self.Np + 1))
+        z = z0
+        Y[:, 0] = self.Cy @ z
+        for i in range(self.Np):
+            z = self.A @ z + self.B @ U[:, i]
+            Y[:, i + 1] = self.Cy @ z
+        return Y
+
+    def _solve(self, z0, ref) -> SolverResult:  # pragma: no cover - abstract
+        raise NotImplementedError

@@ -1,0 +1,297 @@
+"""The tracking problem (3.5) that every MPC in koopedu solves, validated once.
+
+A :class:`TrackingProblem` holds the weights, the input box, the output bounds and the
+soft-constraint settings. The dense, sparse and nonlinear controllers take the same
+keywords (``Q``, ``R``, ``u_min`` ...) and build one of these from them, or take a
+ready-made one as ``problem=``; they keep read-only views of its fields under the same
+names (``mpc.Q``, ``mpc.u_min``, ...).
+
+Soft output bounds have one slack per prediction step and bounded output (s_{i,j} >= 0,
+i = 1..Np), penalized by
+
+    sum_{i=1}^{Np} sum_j  soft_weight * s_{i,j}^2 + soft_linear * s_{i,j}
+
+so an unavoidable violation at some steps costs only at those steps and leaves the
+bound in force everywhere else. The l1 term makes the penalty exact (Kerrigan and
+Maciejowski, 2000, "Soft constraints and exact penalty functions in model predictive
+control", UKACC International Conference on Control): whenever
+the hard problem is feasible, the soft one returns its solution if ``soft_linear``
+exceeds every Lagrange multiplier lambda_{i,j} of the bounds. With a slack per step
+that threshold is the largest single multiplier, not their sum over the horizon, so it
+does not grow with Np; it grows with the cost: scaling Q and R by c scales every
+multiplier, and so the l1 weight needed, by c (and a bound in other units rescales it
+by the inverse units).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._validation import (
+    ShapeError,
+    as_array,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_psd,
+)
+
+__all__ = ["TrackingProblem", "bound_vector", "weight_matrix", "row_indices"]
+
+
+def weight_matrix(W, size: int, name: str) -> np.ndarray:
+    """A weight as a (size, size) PSD matrix: a scalar (times I), a diagonal (size,), or a matrix."""
+    W = as_array(W, name, ndim=(0, 1, 2))
+    if W.ndim == 0:
+        W = float(W) * np.eye(size)
+    elif W.ndim == 1:
+        if W.shape != (size,):
+            raise ShapeError(f"`{name}` must be a scalar, shape ({size},) or ({size}, {size}), "
+                             f"found {W.shape}")
+        W = np.diag(W)
+    elif W.shape != (size, size):
+        raise ShapeError(f"`{name}` must be a scalar, shape ({size},) or ({size}, {size}), "
+                         f"found {W.shape}")
+    check_psd(W, name)
+    return 0.5 * (W + W.T)
+
+
+def bound_vector(b, size: int, name: str, default: float) -> np.ndarray:
+    """A bound as a (size,) vector: None -> ``default``, scalars broadcast.
+
+    ``default`` is -inf for a lower bound and +inf for an upper one. NaN is rejected, and
+    so is an infinite entry of the wrong sign (a lower bound of +inf or an upper bound of
+    -inf admits no value at all): the message names the argument.
+    """
+    if b is None:
+        return np.full(size, default)
+    b = as_array(b, name, ndim=(0, 1), finite=False)
+    if np.any(np.isnan(b)):
+        raise ValueError(f"`{name}` contains NaN")
+    b = np.full(size, float(b)) if b.ndim == 0 else b.copy()
+    if b.shape != (size,):
+        raise ShapeError(f"`{name}` must be a scalar or have shape ({size},), found {b.shape}")
+    wrong = np.isinf(b) & (np.sign(b) != np.sign(default))
+    if np.any(wrong):
+        i = int(np.argmax(wrong))
+        side = "lower" if default < 0 else "upper"
+        raise ValueError(f"`{name}` is a {side} bound and cannot be {b[i]:+g} (entry {i}): "
+                         f"no value satisfies it; use None or {default:+g} for no bound")
+    return b
+
+
+def check_lower_upper(lo: np.ndarray, hi: np.ndarray, name_lo: str, name_hi: str) -> None:
+    """Raise if some lower bound exceeds its upper bound (the message names both)."""
+    if np.any(lo > hi):
+        i = int(np.argmax(lo > hi))
+        raise ValueError(f"`{name_lo}` must be <= `{name_hi}`, got {lo[i]:g} > {hi[i]:g} "
+                         f"(entry {i})")
+
+
+def row_indices(rows, n_rows: int, name: str) -> tuple[int, ...]:
+    """Validate a selection of rows (int or sequence of ints) of a matrix with n_rows rows."""
+    if rows is None:
+        return tuple(range(n_rows))
+    idx = [rows] if np.isscalar(rows) else list(rows)
+    if len(idx) == 0:
+        raise ValueError(f"`{name}` must select at least one row")
+    out = []
+    for i in idx:
+        if isinstance(i, bool) or not float(i).is_integer() or not 0 <= int(i) < n_rows:
+            raise ValueError(f"`{name}` entries must be integers in [0, {n_rows}), got {i!r}")
+        out.append(int(i))
+    if len(set(out)) != len(out):
+        raise ValueError(f"`{name}` has repeated rows: {out}")
+    return tuple(out)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingProblem:
+    """The tracking cost (3.5), the bounds and the soft-constraint settings of an MPC.
+
+    Built from the same keywords as the controllers; every field is normalized and
+    validated in ``__post_init__`` (a ``ValueError`` naming the argument), then frozen
+    (arrays read-only).
+
+    Parameters
+    ----------
+    n_rows : int
+        Number of rows the outputs are chosen from: rows of C (Koopman MPC) or of the
+        state x (nonlinear MPC).
+    n_inputs : int
+        m, the number of inputs.
+    Q, R : float, array (p,) or (p, p) / (m,) or (m, m)
+        PSD stage weights on the output error y_i - r_i and on u_i; a scalar means times I.
+    QN : float or array, optional
+        Terminal weight on y_Np - r_Np (default Q).
+    u_min, u_max : float or array (m,), optional
+        Hard input bounds (None: unbounded). +inf as a lower or -inf as an upper bound
+        is rejected.
+    y_min, y_max : float or array (n_con,), optional
+        Bounds on the rows ``constrained`` at steps i = 1..Np (None: unbounded).
+    output : int or sequence of int, optional
+        Tracked rows (default all n_rows).
+    constrained : int or sequence of int, optional
+        Bounded rows (default ``output``; only with y_min or y_max).
+    soft : bool
+        Output bounds soft (default) with one slack per step and bounded row, or hard.
+    soft_weight, soft_linear : float
+        The l2 weight (> 0) and the l1 weight (>= 0) of the slack penalty (see the module
+        notes for how they scale).
+
+    Attributes
+    ----------
+    p, m, n_con : int
+        Tracked outputs, inputs, bounded outputs.
+    has_output_bounds : bool
+    n_slack_per_step : int
+        n_con if the bounds are soft, else 0 (the QP has ``n_slack_per_step * Np`` slacks).
+
+    Examples
+    --------
+    >>> prob = TrackingProblem(n_rows=2, n_inputs=1, Q=10.0, R=0.1, u_min=-1, u_max=1,
+    ...                        y_max=0.3, output=[0])
+    >>> prob.Q.tolist(), prob.u_max.tolist(), prob.constrained, prob.n_slack_per_step
+    ([[10.0]], [1.0], (0,), 1)
+    """
+
+    n_rows: int
+    n_inputs: int
+    Q: np.ndarray
+    R: np.ndarray
+    QN: np.ndarray | None = None
+    u_min: np.ndarray | None = None
+    u_max: np.ndarray | None = None
+    y_min: np.ndarray | None = None
+    y_max: np.ndarray | None = None
+    output: tuple[int, ...] | None = None
+    constrained: tuple[int, ...] | None = None
+    soft: bool = True
+    soft_weight: float = 1e5
+    soft_linear: float = 1e4
+
+    def __post_init__(self):
+        put = object.__setattr__            # the dataclass is frozen once this returns
+        n_rows = check_int(self.n_rows, "n_rows", minimum=1)
+        m = check_int(self.n_inputs, "n_inputs", minimum=1)
+        put(self, "n_rows", n_rows)
+        put(self, "n_inputs", m)
+        output = row_indices(self.output, n_rows, "output")
+        put(self, "output", output)
+        p = len(output)
+        put(self, "Q", _frozen(weight_matrix(self.Q, p, "Q")))
+        put(self, "R", _frozen(weight_matrix(self.R, m, "R")))
+        put(self, "QN", self.Q if self.QN is None else _frozen(weight_matrix(self.QN, p, "QN")))
+        u_min = bound_vector(self.u_min, m, "u_min", -np.inf)
+        u_max = bound_vector(self.u_max, m, "u_max", np.inf)
+        check_lower_upper(u_min, u_max, "u_min", "u_max")
+        put(self, "u_min", _frozen(u_min))
+        put(self, "u_max", _frozen(u_max))
+        bounded = self.y_min is not None or self.y_max is not None
+        if bounded:
+            constrained = row_indices(output if self.constrained is None else self.constrained,
+                                      n_rows, "constrained")
+        elif self.constrained not in (None, ()):
+            raise ValueError("`constrained` given without `y_min` or `y_max`")
+        else:
+            constrained = ()
+        put(self, "constrained", constrained)
+        y_min = bound_vector(self.y_min, len(constrained), "y_min", -np.inf)
+        y_max = bound_vector(self.y_max, len(constrained), "y_max", np.inf)
+        check_lower_upper(y_min, y_max, "y_min", "y_max")
+        put(self, "y_min", _frozen(y_min))
+        put(self, "y_max", _frozen(y_max))
+        put(self, "soft", bool(self.soft))
+        put(self, "soft_weight", check_positive(self.soft_weight, "soft_weight"))
+        put(self, "soft_linear", check_nonnegative(self.soft_linear, "soft_linear"))
+
+    @property
+    def p(self) -> int:
+        return len(self.output)
+
+    @property
+    def m(self) -> int:
+        return self.n_inputs
+
+    @property
+    def n_con(self) -> int:
+        return len(self.constrained)
+
+    @property
+    def has_output_bounds(self) -> bool:
+        return self.n_con > 0 and bool(np.any(np.isfinite(self.y_min))
+                                       or np.any(np.isfinite(self.y_max)))
+
+    @property
+    def n_slack_per_step(self) -> int:
+        return self.n_con if (self.soft and self.has_output_bounds) else 0
+
+
+PROBLEM_KEYWORDS = ("Q", "R", "QN", "u_min", "u_max", "y_min", "y_max", "output",
+                    "constrained", "soft", "soft_weight", "soft_linear")
+
+
+def problem_from(problem, n_rows: int, n_inputs: int, keywords: dict) -> TrackingProblem:
+    """The controller's :class:`TrackingProblem`: ``problem`` itself, checked against the
+    model's sizes, or one built from the keywords (``Q`` and ``R`` required).
+
+    ``keywords`` maps the names of :data:`PROBLEM_KEYWORDS` to what the caller passed
+    (None for "not given"); giving both ``problem`` and any of them is an error.
+    """
+    given = {k: v for k, v in keywords.items() if v is not None}
+    if problem is not None:
+        if not isinstance(problem, TrackingProblem):
+            raise ValueError(f"`problem` must be a TrackingProblem, got {type(problem).__name__}")
+        if given:
+            raise ValueError(f"pass either `problem` or the keywords {sorted(given)}, not both")
+        if problem.n_rows != n_rows:
+            raise ValueError(f"`problem` has n_rows = {problem.n_rows}, the model has {n_rows}")
+        if problem.n_inputs != n_inputs:
+            raise ValueError(f"`problem` has n_inputs = {problem.n_inputs}, the model has "
+                             f"{n_inputs}")
+        return problem
+    for name in ("Q", "R"):
+        if name not in given:
+            raise ValueError(f"`{name}` is required (or pass a ready `problem`)")
+    return TrackingProblem(n_rows=n_rows, n_inputs=n_inputs, **given)
+
+
+class ProblemView:
+    """Read-only views of ``self.problem`` under the names the notebooks use
+    (``Q``, ``R``, ``QN``, ``u_min``, ``u_max``, ``y_min``, ``y_max``, ``output``, ...)."""
+
+    problem: TrackingProblem
+
+    Q = property(lambda self: self.problem.Q, doc="Stage weight (p, p) on y_i - r_i.")
+    R = property(lambda self: self.problem.R, doc="Stage weight (m, m) on u_i.")
+    QN = property(lambda self: self.problem.QN, doc="Terminal weight (p, p).")
+    u_min = property(lambda self: self.problem.u_min, doc="Input lower bounds (m,).")
+    u_max = property(lambda self: self.problem.u_max, doc="Input upper bounds (m,).")
+    y_min = property(lambda self: self.problem.y_min, doc="Output lower bounds (n_con,).")
+    y_max = property(lambda self: self.problem.y_max, doc="Output upper bounds (n_con,).")
+    output = property(lambda self: list(self.problem.output), doc="Tracked rows.")
+    constrained = property(lambda self: list(self.problem.constrained), doc="Bounded rows.")
+    soft = property(lambda self: self.problem.soft, doc="Soft output bounds?")
+    soft_weight = property(lambda self: self.problem.soft_weight, doc="l2 slack weight.")
+    soft_linear = property(lambda self: self.problem.soft_linear, doc="l1 slack weight.")
+    p = property(lambda self: self.problem.p, doc="Number of tracked outputs.")
+    n_con = property(lambda self: self.problem.n_con, doc="Number of bounded outputs.")
+    has_output_bounds = property(lambda self: self.problem.has_output_bounds)
+
+    @property
+    def n_outputs(self) -> int:
+        """p, the number of tracked outputs (rows of the reference)."""
+        return self.problem.p
+
+    @property
+    def n_slack(self) -> int:
+        """Slack variables of the MPC problem: one per step (i = 1..Np) and soft bound."""
+        return self.problem.n_slack_per_step * self.horizon
