@@ -101,6 +101,30 @@ def test_constraint_matrices_encode_the_bounds():
         assert bool(np.all(L @ U + M @ z0 <= c)) == inside
 
 
+def test_constraint_matrices_block_order_is_the_documented_one():
+    """Rows grouped by bound, each block time-major: [u <= u_max; -u <= -u_min] for
+    i = 0..Np-1, then [y <= y_max; -y <= -y_min] for i = 1..Np (y_0 left out)."""
+    model, _ = random_model(12)
+    Np, m, Cc = 3, 2, model.C[[0, 1]]
+    Abar, Bbar = prediction_matrices(model.A, model.B, Np)
+    u_min, u_max = np.array([-1.0, -2.0]), np.array([3.0, 4.0])
+    y_min, y_max = np.array([-5.0, -6.0]), np.array([7.0, 8.0])
+    L, M, c = constraint_matrices(Abar, Bbar, Cc, Np, u_min=u_min, u_max=u_max, y_min=y_min,
+                                  y_max=y_max)
+    nu, ny = m * Np, 2 * Np
+    assert L.shape == (2 * nu + 2 * ny, nu) and M.shape == (L.shape[0], 6)
+    np.testing.assert_array_equal(c, np.concatenate([np.tile(u_max, Np), np.tile(-u_min, Np),
+                                                     np.tile(y_max, Np), np.tile(-y_min, Np)]))
+    np.testing.assert_array_equal(L[:nu], np.eye(nu))
+    np.testing.assert_array_equal(L[nu:2 * nu], -np.eye(nu))
+    assert np.all(M[:2 * nu] == 0)
+    Ay, By = output_prediction_matrices(Abar, Bbar, Cc, Np)
+    np.testing.assert_allclose(L[2 * nu:2 * nu + ny], By[2:])
+    np.testing.assert_allclose(M[2 * nu:2 * nu + ny], Ay[2:])
+    np.testing.assert_allclose(L[2 * nu + ny:], -By[2:])
+    np.testing.assert_allclose(M[2 * nu + ny:], -Ay[2:])
+
+
 def test_stack_weights_blocks():
     Qbar, Rbar = stack_weights(np.eye(2), 3 * np.eye(1), 7 * np.eye(2), 3)
     assert np.allclose(np.diag(Qbar), [1, 1, 1, 1, 1, 1, 7, 7])

@@ -9,8 +9,11 @@ Substituting Z into the tracking cost (3.5) and the box constraints eliminates t
 and leaves a QP in U alone, whose size m Np does not depend on the lift dimension N
 (thesis 2.7.3):
 
-    minimize    U^T H U + (h + G^T z_0)^T U                          (2.42)
+    minimize    U^T H U + (G^T z_0 + D r)^T U                        (2.42), h = D r
     subject to  L U + M z_0 <= c
+
+with r = [r_0; ...; r_Np] the stacked reference. All stacked vectors are time-major:
+block i of U is u_i (m,), block i of Z is z_i (N,), block i of r is r_i (p,).
 
 Everything here is built once, offline, with plain loops that follow the equations.
 """
@@ -35,8 +38,8 @@ def _ridge_hint(what: str) -> ValueError:
     return ValueError(
         f"the prediction matrices {what} contain NaN or infinite entries: powers A^i of the "
         "predictor's A overflow, so A has eigenvalues well outside the unit circle. Refit the "
-        "model with a small ridge, e.g. koopedu.edmd(data, lift, ridge=1e-8) (REFERENCES.md s.3), "
-        "or shorten the horizon.")
+        "model with a small ridge (Tikhonov regularization of the normal equations "
+        "(2.37)-(2.38)), e.g. koopedu.edmd(data, lift, ridge=1e-8), or shorten the horizon.")
 
 
 def prediction_matrices(A, B, horizon: int) -> tuple[np.ndarray, np.ndarray]:
@@ -209,12 +212,23 @@ def constraint_matrices(Abar, Bbar, Cy, horizon: int, *, u_min=None, u_max=None,
                         y_min=None, y_max=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Box constraints in the dense form L U + M z_0 <= c of (2.42)-(2.43).
 
-    Rows, in order: u_i <= u_max, -u_i <= -u_min (i = 0..Np-1), then
-    y_i <= y_max, -y_i <= -y_min (i = 1..Np), with y_i = Cy z_i. This is (2.44) with
-    E = [Cy; -Cy; 0], F = [0; I; -I], b = [y_max; -y_min; u_max; -u_min], L = F + E Bbar,
-    M = E Abar, c = [b; ...; b], except that the output rows of i = 0 are left out: they
-    constrain psi(x_k) alone, which no input can change, so they could only make the
-    problem infeasible. Rows of an unbounded side (None) are omitted.
+    The rows come in up to four blocks, grouped by bound (each block time-major, and a
+    block left out when its bound is None):
+
+    1. u_i <= u_max, i = 0..Np-1 (m Np rows):      L = I,        M = 0,        c = [u_max; ...]
+    2. -u_i <= -u_min, i = 0..Np-1 (m Np rows):    L = -I,       M = 0,        c = [-u_min; ...]
+    3. y_i <= y_max, i = 1..Np (p Np rows):        L = By[p:],   M = Ay[p:],   c = [y_max; ...]
+    4. -y_i <= -y_min, i = 1..Np (p Np rows):      L = -By[p:],  M = -Ay[p:],  c = [-y_min; ...]
+
+    with y_i = Cy z_i, Ay = (I_{Np+1} (x) Cy) Abar and By = (I_{Np+1} (x) Cy) Bbar
+    (:func:`output_prediction_matrices`), and ``[p:]`` dropping the rows of y_0. These are
+    the inequalities of the thesis's (2.43)-(2.44), L = F + E Bbar, M = E Abar,
+    c = [b; ...; b] with, per step, E = [Cy; -Cy; 0], F = [0; I; -I] and
+    b = [y_max; -y_min; u_max; -u_min], but in a different row order: (2.44) stacks them
+    step by step (outputs first, then inputs, for each i), here they are grouped by
+    bound. Also left out: the output rows of i = 0, which constrain psi(x_k) alone (no
+    input can change it, so they could only make the problem infeasible), and the input
+    rows of i = Np (there is no u_Np).
 
     Parameters
     ----------
@@ -230,6 +244,7 @@ def constraint_matrices(Abar, Bbar, Cy, horizon: int, *, u_min=None, u_max=None,
     L : array, shape (n_c, m Np)
     M : array, shape (n_c, N)
     c : array, shape (n_c,)
+        n_c = m Np for each given input bound plus p Np for each given output bound.
     """
     Np = check_int(horizon, "horizon", minimum=1)
     N = Abar.shape[1]

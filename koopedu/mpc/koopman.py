@@ -4,10 +4,14 @@ The lifted linear predictor z+ = A z + B u, y = C[output] z (2.7) turns the nonl
 problem (2.41) into the convex QP (2.39); eliminating the predicted states z_1 ... z_Np
 with Z = Abar z_0 + Bbar U (2.44) gives a QP in the inputs U alone (2.42):
 
-    minimize over U (m Np)   U^T H U + (G^T z_0 + D r)^T U  [+ slack penalty]
-    subject to               u_min <= u_i <= u_max,                      i = 0..Np-1
-                             y_min <= Cc (A^i z_0 + ...) <= y_max         i = 1..Np
-    parameters               z_0 = psi(x_k), r = [r_0; ...; r_Np]
+    minimize over U (m Np), s   U^T H U + (G^T z_0 + D r)^T U
+                                + sum_i soft_weight ||s_i||^2 + soft_linear sum(s_i)
+    subject to                  u_min <= u_i <= u_max,                        i = 0..Np-1
+                                y_min - s_i <= y_c,i <= y_max + s_i, s_i >= 0  i = 1..Np
+    parameters                  z_0 = psi(x_k), r = [r_0; ...; r_Np]
+
+where y_c,i = C[constrained] z_i is affine in z_0 and U (2.44), and s_i (n_con,) is the
+slack of step i (soft bounds; without them s is absent and the output rows are hard).
 
 H, G, D and the constraint maps are built once, offline (:mod:`koopedu.mpc.condense`), so
 online a step is: lift, two matrix-vector products for the linear term, the bound
