@@ -2,11 +2,14 @@
 
 Run:  python benchmarks/mpc_speed.py            (about 1-3 minutes on 2 cores)
       python benchmarks/mpc_speed.py --quick    (fewer steps, for a smoke test)
+      python benchmarks/mpc_speed.py --dense-only   (only the dense DAQP rows, with and
+                                                 without the soft output bound; no file)
 
 Measures, in one process on one machine, the median time per closed-loop step of
 
 * KoopmanMPC, direct path (the precomputed dense QP (2.42) handed to DAQP, and to OSQP),
-  including the lift z0 = psi(x_k);
+  including the lift z0 = psi(x_k), without output bounds and with the thesis's soft
+  bound |y| <= 0.8 m (one slack per step: 100 more QP variables);
 * KoopmanMPC through the compiled CVXPY problem (DPP parameters, OSQP);
 * NonlinearMPC with CasADi + IPOPT (multiple shooting, RK4, SX, warm-started);
 * NonlinearMPC with SLSQP single shooting and finite differences (a few steps only: the
@@ -17,9 +20,11 @@ and the ratios to the direct path, the tracking RMSE of the full 10 s step refer
 QP for lift sizes N = 25 ... 400 at Np = 100 (flat in N: the QP has m Np = 100 variables
 whatever N is, thesis 2.7.3). Writes benchmarks/results/mpc_speed.md.
 
-Setup (thesis Table 3.4, REFERENCES.md s.1): dt = 0.01 s, 20 x 1000 steps of the
-sinusoids (3.3) from [0, 0, pi, 0], inverse-quadratic RBFs (eps = 1) centred on random
-data points plus the state, ridge 1e-8; Np = 100, Q = 120, R = 0.01, |u| <= 1.
+Setup (thesis 3.3-3.4 and Table 3.4): dt = 0.01 s, 20 x 1000 steps of the sinusoids
+(3.3) from [0, 0, pi, 0], inverse-quadratic RBFs (eps = 1) centred on random data points
+plus the state, ridge 1e-8; Np = 100, Q = 120, R = 0.01, |u| <= 1 (and |y| <= 0.8 m for
+the bounded rows). The cart-pendulum has the physical parameters of
+:class:`koopedu.CartPendulum`, not the thesis's Table 3.1 (see that class).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ import koopedu as ke
 DT = 0.01
 X0 = np.array([0.0, 0.0, np.pi, 0.0])
 KW = dict(Q=120.0, R=0.01, u_min=-1.0, u_max=1.0, output=[0])
+BOUNDED = dict(KW, y_min=-0.8, y_max=0.8)            # soft, one slack per step
 HORIZON = 100
 RESULTS = Path(__file__).resolve().parent / "results" / "mpc_speed.md"
 
@@ -59,6 +65,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer steps (smoke test)")
     ap.add_argument("--slsqp-steps", type=int, default=3)
+    ap.add_argument("--dense-only", action="store_true",
+                    help="only the dense DAQP rows, with and without output bounds")
     args = ap.parse_args(argv)
     n_steps = 200 if args.quick else 1000
     n_size_steps = 100 if args.quick else 300
@@ -71,6 +79,17 @@ def main(argv=None):
     runs = {}
     runs["KoopmanMPC direct (DAQP)"] = run(ke.KoopmanMPC(model, HORIZON, **KW), ref, n_steps,
                                            "KoopmanMPC direct (DAQP)")
+    bounded = ke.KoopmanMPC(model, HORIZON, **BOUNDED)
+    runs["KoopmanMPC direct (DAQP), soft |y| <= 0.8"] = run(
+        bounded, ref, n_steps, "KoopmanMPC direct (DAQP), soft |y| <= 0.8")
+    if args.dense_only:
+        for name, r in runs.items():
+            print(f"{name}: {r.n_steps} steps, median {1e3 * r.median_solve_time():.3f} "
+                  f"ms/step, RMSE {r.rmse():.4f} m")
+        t_free, t_soft = (r.median_solve_time() for r in runs.values())
+        print(f"QP variables: {HORIZON} without output bounds, {bounded.n_var} with; "
+              f"time ratio with / without: {t_soft / t_free:.2f}")
+        return
     runs["KoopmanMPC direct (OSQP)"] = run(ke.KoopmanMPC(model, HORIZON, solver="osqp", **KW),
                                            ref, n_steps, "KoopmanMPC direct (OSQP)")
     runs["KoopmanMPC CVXPY (OSQP)"] = run(ke.KoopmanMPC(model, HORIZON, path="cvxpy", **KW),
@@ -98,9 +117,10 @@ def main(argv=None):
     rk, rn = runs["KoopmanMPC direct (DAQP)"], runs["NonlinearMPC ipopt"]
     lines.append("")
     lines.append(f"RMSE ratio Koopman / IPOPT on the {n_steps * DT:g} s step: "
-                 f"{rk.rmse() / rn.rmse():.3f} (target <= 1.2; REFERENCES.md s.1: both about "
-                 "0.060 m on 10 s). max |u| Koopman: "
-                 f"{np.max(np.abs(rk.u)):.6f} (bound 1).")
+                 f"{rk.rmse() / rn.rmse():.3f} (target <= 1.2). max |u| Koopman: "
+                 f"{np.max(np.abs(rk.u)):.6f} (bound 1). The soft-bounded row's dense QP has "
+                 f"{bounded.n_var} variables (100 inputs, one slack per step) against "
+                 f"{HORIZON} without output bounds.")
     lines.append(f"Whole {n_steps * DT:g} s simulation: Koopman direct "
                  f"{rk.info['wall']:.2f} s, IPOPT {rn.info['wall']:.2f} s (thesis Table 3.5: "
                  "KMPC 0.69 s, fmincon NMPC 560.2 s). SLSQP extrapolated to 1000 steps: "

@@ -230,6 +230,23 @@ def test_cvxpy_and_direct_paths_agree(soft):
             np.testing.assert_allclose(u, us[0], atol=1e-5, err_msg=repr(c))
 
 
+def test_input_box_only_warm_solves_agree_with_the_sparse_form():
+    """Without output rows the direct DAQP path updates only the linear term between
+    solves; repeated warm solves from new states must still match the sparse problem."""
+    model, rng = random_model(13)
+    Np = 8
+    kw = {k: PROBLEM[k] for k in ("Q", "R", "QN", "u_min", "u_max", "output")}
+    dense = KoopmanMPC(model, Np, **kw)
+    sparse = SparseMPC(model, Np, solver_options=TIGHT_CLARABEL, **kw)
+    for _ in range(4):
+        z0, ref = 0.1 * rng.normal(size=6), 2.0 * rng.normal(size=(2, Np + 1))
+        dense.control_from(z0, ref)
+        sparse.control_from(z0, ref)
+        np.testing.assert_allclose(dense.last.u, sparse.last.u, atol=1e-5)
+    lo, hi = np.array(kw["u_min"])[:, None], np.array(kw["u_max"])[:, None]
+    assert np.any(np.isclose(dense.last.u, lo) | np.isclose(dense.last.u, hi))   # box active
+
+
 def test_control_lifts_the_state_and_records_the_solve():
     model, rng = random_model(10)
     mpc = KoopmanMPC(model, 6, **PROBLEM)

@@ -188,7 +188,8 @@ def settle(result: SolverResult, *, horizon: int, u_min, u_max, on_failure: str,
     >>> sol.ok, sol.fallback, sol.u.tolist()
     (False, True, [[0.25, 0.25]])
     """
-    on_failure = check_on_failure(on_failure)
+    if on_failure not in ON_FAILURE:
+        check_on_failure(on_failure)             # raises, naming the valid choices
     u_min = np.asarray(u_min, float)
     u_max = np.asarray(u_max, float)
     m, Np = u_min.shape[0], int(horizon)
@@ -198,11 +199,11 @@ def settle(result: SolverResult, *, horizon: int, u_min, u_max, on_failure: str,
         U = np.asarray(result.u, dtype=float)
         if U.shape != (m, Np):
             raise ShapeError(f"`result.u` must have shape ({m}, {Np}), found {U.shape}")
-    if ok and (U is None or not np.all(np.isfinite(U))):
+    if ok and (U is None or not np.isfinite(U).all()):
         ok = False
         status = f"{status} (non-finite input: treated as a failure)"
     if ok:
-        U = np.clip(U, u_min[:, None], u_max[:, None])
+        U = np.minimum(np.maximum(U, u_min[:, None]), u_max[:, None])   # solver round-off
         slack = (np.zeros((n_slack_rows, Np)) if result.slack is None
                  else np.asarray(result.slack, float).reshape(n_slack_rows, Np))
     else:
@@ -211,7 +212,7 @@ def settle(result: SolverResult, *, horizon: int, u_min, u_max, on_failure: str,
             U = fallback_sequence(previous, m, Np, u_min, u_max)
         else:                                    # no input at all: never a silent garbage u
             U = np.full((m, Np), np.nan)
-    if np.all(np.isfinite(U)):
+    if ok or np.isfinite(U).all():
         Y = np.asarray(predict(U), float)
     else:
         Y = np.full_like(np.asarray(predict(np.zeros((m, Np))), float), np.nan)
@@ -269,5 +270,6 @@ def tracking_cost(Y: np.ndarray, Rf: np.ndarray, U: np.ndarray, Q: np.ndarray, R
                   QN: np.ndarray) -> float:
     """The cost (3.5) of outputs Y (p, Np+1) against reference Rf (p, Np+1) and inputs U (m, Np)."""
     E = Y - Rf
-    stage = np.einsum("ik,ij,jk->", E[:, :-1], Q, E[:, :-1]) + np.einsum("ik,ij,jk->", U, R, U)
+    Es = E[:, :-1]
+    stage = (Es * (Q @ Es)).sum() + (U * (R @ U)).sum()    # sum_i e_i^T Q e_i + u_i^T R u_i
     return float(stage + E[:, -1] @ QN @ E[:, -1])

@@ -112,16 +112,17 @@ class LinearMPC(ProblemView):
         z0 = np.asarray(z0, dtype=float).reshape(-1)
         if z0.shape != (self.N,):
             raise ShapeError(f"`z0` must have shape ({self.N},), found {z0.shape}")
-        if not np.all(np.isfinite(z0)):
+        if not np.isfinite(z0).all():
             raise ValueError("`z0` contains NaN or infinite entries")
-        ref = reference_matrix(y_ref, self.p, self.Np)
+        prob = self.problem
+        ref = reference_matrix(y_ref, prob.p, self.Np)
         result = self._solve(z0, ref)
         try:
-            sol = settle(result, horizon=self.Np, u_min=self.u_min, u_max=self.u_max,
+            sol = settle(result, horizon=self.Np, u_min=prob.u_min, u_max=prob.u_max,
                          on_failure=self.on_failure, previous=self._previous_u,
                          predict=lambda U: self._predict_outputs(z0, U),
-                         cost=lambda Y, U: tracking_cost(Y, ref, U, self.Q, self.R, self.QN),
-                         n_slack_rows=self.problem.n_slack_per_step, started=t0,
+                         cost=lambda Y, U: tracking_cost(Y, ref, U, prob.Q, prob.R, prob.QN),
+                         n_slack_rows=prob.n_slack_per_step, started=t0,
                          who=type(self).__name__)
         except MPCFailure as exc:
             self.last = exc.solution

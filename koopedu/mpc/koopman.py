@@ -275,6 +275,7 @@ class KoopmanMPC(LinearMPC):
             # y_1 of a double integrator) are checked by hand: daqp 0.11 drops zero rows
             # at setup and then ignores bound updates of the rows after them.
             self._daqp_keep = np.any(Ag != 0, axis=1)
+            self._daqp_keep_all = bool(np.all(self._daqp_keep))
             Ag = Ag[self._daqp_keep]
             # Set up with the output rows unbounded: the real bounds depend on z_0 and
             # arrive with each update (a placeholder z_0 could look infeasible).
@@ -294,7 +295,8 @@ class KoopmanMPC(LinearMPC):
                     -3: "unbounded", -4: "iteration limit", -5: "nonconvex",
                     -6: "initial active set overdetermined"}
 
-    def _solve(self, z0, ref):
+    def _solve(self, z0, ref) -> SolverResult:
+        """One solve of the dense QP. Finiteness of the plan is checked by ``settle``."""
         r = ref.T.reshape(-1)
         if self.path == "cvxpy":
             return self._solve_cvxpy(z0, r)
@@ -304,21 +306,24 @@ class KoopmanMPC(LinearMPC):
                               u=np.clip(np.concatenate([self._ub, ug]), -_INF, _INF))
             res = self._osqp.solve(raise_error=False)   # failures are reported by status
             status = str(res.info.status)
-            ok = status in ("solved", "solved inaccurate") and res.x is not None and bool(
-                np.all(np.isfinite(res.x)))
-            x = res.x if ok else None
+            ok = status in ("solved", "solved inaccurate") and res.x is not None
+            x = res.x
             iters = int(res.info.iter)
         else:
-            keep = self._daqp_keep
-            if not np.all(keep) and (np.any(lg[~keep] > 1e-9) or np.any(ug[~keep] < -1e-9)):
-                return SolverResult(None, "infeasible", False, iterations=0)  # 0 outside [l, u]
-            lg, ug = lg[keep], ug[keep]
-            self._daqp.update(f=qv,
-                              bupper=np.concatenate([self._daqp_ub, np.clip(ug, -_INF, _INF)]),
-                              blower=np.concatenate([self._daqp_lb, np.clip(lg, -_INF, _INF)]))
+            if lg.size == 0:                    # only the input box: the bounds never change
+                self._daqp.update(f=qv)
+            else:
+                keep = self._daqp_keep
+                if not self._daqp_keep_all and (np.any(lg[~keep] > 1e-9)
+                                                or np.any(ug[~keep] < -1e-9)):
+                    return SolverResult(None, "infeasible", False, iterations=0)  # 0 not in [l, u]
+                lg, ug = lg[keep], ug[keep]
+                self._daqp.update(
+                    f=qv, bupper=np.concatenate([self._daqp_ub, np.clip(ug, -_INF, _INF)]),
+                    blower=np.concatenate([self._daqp_lb, np.clip(lg, -_INF, _INF)]))
             x, _, flag, info = self._daqp.solve()
             status = self._DAQP_STATUS.get(int(flag), f"exit flag {int(flag)}")
-            ok = flag > 0 and bool(np.all(np.isfinite(x)))
+            ok = flag > 0
             iters = int(info.get("iterations", -1))
         if not ok:
             return SolverResult(None, status, False, iterations=iters)

@@ -25,6 +25,7 @@ by the inverse units).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -225,12 +226,12 @@ class TrackingProblem:
     def n_con(self) -> int:
         return len(self.constrained)
 
-    @property
+    @functools.cached_property
     def has_output_bounds(self) -> bool:
         return self.n_con > 0 and bool(np.any(np.isfinite(self.y_min))
                                        or np.any(np.isfinite(self.y_max)))
 
-    @property
+    @functools.cached_property
     def n_slack_per_step(self) -> int:
         return self.n_con if (self.soft and self.has_output_bounds) else 0
 
