@@ -115,8 +115,8 @@ def pendulum_model():
 def test_koopman_mpc_tracks_the_step_like_ipopt_on_the_pendulum(pendulum_model):
     """Full-feedback Koopman MPC against IPOPT on the true model (Np = 100, Q = 120,
     R = 0.01, |u| <= 1), on a shortened thesis step (-0.3 m to +0.3 m, here at 0.5 s, 2.5 s
-    in all; the full 10 s run is in benchmarks/mpc_speed.py). REFERENCES.md s.1: both reach
-    about 0.060 m on the full run, within 1 % of each other."""
+    in all; the full 10 s run is in benchmarks/mpc_speed.py, whose results table records
+    the RMSE of both on it)."""
     pend, model = pendulum_model
     x0 = np.array([0.0, 0.0, np.pi, 0.0])
     ref = ke.signals.step_reference(250, 0.01, t_switch=0.5)
