@@ -61,6 +61,27 @@ def run(controller, ref, n_steps, label):
     return r
 
 
+def output_bound_table(model, n_steps):
+    """Markdown rows: the dense DAQP step without and with the soft bound |y| <= 0.8 m
+    (one slack per step), on the step reference (bound never binds) and on the sine of
+    amplitude 1 m (it binds near the peaks)."""
+    refs = {"step": ke.signals.step_reference(1000, DT),
+            "sine": ke.signals.sine_reference(1000, DT, amplitude=1.0, period=5.0)}
+    lines = ["| reference | output bound | QP variables | median ms/step | steps where the "
+             "bound binds | RMSE [m] |", "|---|---|---|---|---|---|"]
+    for name, ref in refs.items():
+        base = None
+        for label, kw in [("none", KW), ("soft, |y| <= 0.8", BOUNDED)]:
+            ctrl = ke.KoopmanMPC(model, HORIZON, **kw)
+            r = run(ctrl, ref, n_steps, f"{name}, {label}")
+            med = r.median_solve_time()
+            base = med if base is None else base
+            binds = int(np.sum(np.any(np.abs(r.y_pred[0, :, 1:]) >= 0.8 - 1e-6, axis=1)))
+            lines.append(f"| {name} | {label} | {ctrl.n_var} | {1e3 * med:.3f} "
+                         f"({med / base:.2f}x) | {binds} of {r.n_steps} | {r.rmse():.4f} |")
+    return lines
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer steps (smoke test)")
@@ -76,20 +97,13 @@ def main(argv=None):
     model = pendulum_model(data, 104)
     ref = ke.signals.step_reference(1000, DT)           # -0.3 -> +0.3 m at 2.5 s, 10 s
 
+    bound_lines = output_bound_table(model, n_steps)
+    if args.dense_only:
+        print("\n".join(bound_lines))
+        return
     runs = {}
     runs["KoopmanMPC direct (DAQP)"] = run(ke.KoopmanMPC(model, HORIZON, **KW), ref, n_steps,
                                            "KoopmanMPC direct (DAQP)")
-    bounded = ke.KoopmanMPC(model, HORIZON, **BOUNDED)
-    runs["KoopmanMPC direct (DAQP), soft |y| <= 0.8"] = run(
-        bounded, ref, n_steps, "KoopmanMPC direct (DAQP), soft |y| <= 0.8")
-    if args.dense_only:
-        for name, r in runs.items():
-            print(f"{name}: {r.n_steps} steps, median {1e3 * r.median_solve_time():.3f} "
-                  f"ms/step, RMSE {r.rmse():.4f} m")
-        t_free, t_soft = (r.median_solve_time() for r in runs.values())
-        print(f"QP variables: {HORIZON} without output bounds, {bounded.n_var} with; "
-              f"time ratio with / without: {t_soft / t_free:.2f}")
-        return
     runs["KoopmanMPC direct (OSQP)"] = run(ke.KoopmanMPC(model, HORIZON, solver="osqp", **KW),
                                            ref, n_steps, "KoopmanMPC direct (OSQP)")
     runs["KoopmanMPC CVXPY (OSQP)"] = run(ke.KoopmanMPC(model, HORIZON, path="cvxpy", **KW),
@@ -118,13 +132,18 @@ def main(argv=None):
     lines.append("")
     lines.append(f"RMSE ratio Koopman / IPOPT on the {n_steps * DT:g} s step: "
                  f"{rk.rmse() / rn.rmse():.3f} (target <= 1.2). max |u| Koopman: "
-                 f"{np.max(np.abs(rk.u)):.6f} (bound 1). The soft-bounded row's dense QP has "
-                 f"{bounded.n_var} variables (100 inputs, one slack per step) against "
-                 f"{HORIZON} without output bounds.")
+                 f"{np.max(np.abs(rk.u)):.6f} (bound 1).")
     lines.append(f"Whole {n_steps * DT:g} s simulation: Koopman direct "
                  f"{rk.info['wall']:.2f} s, IPOPT {rn.info['wall']:.2f} s (thesis Table 3.5: "
                  "KMPC 0.69 s, fmincon NMPC 560.2 s). SLSQP extrapolated to 1000 steps: "
                  f"{1000 * runs['NonlinearMPC slsqp'].median_solve_time():.0f} s.\n")
+
+    lines.append("## The soft output bound (dense DAQP, Np = 100)\n")
+    lines.extend(bound_lines)
+    lines.append("")
+    lines.append("One slack per step doubles the QP. A step first solves the box-only QP and "
+                 "keeps its plan when it meets the bound (then exactly optimal), so only the "
+                 "steps where the bound binds pay for the larger QP.\n")
 
     # Lift size: the dense QP does not grow with N.
     lines.append("## Time per step against the lift dimension N (Np = 100, DAQP direct)\n")

@@ -180,6 +180,33 @@ def test_an_unavoidable_violation_does_not_relax_the_bound_everywhere():
         np.testing.assert_allclose(sol.slack, ref.slack, atol=1e-6, err_msg=name)
 
 
+@pytest.mark.parametrize("soft", [True, False])
+def test_inactive_output_bounds_change_nothing(soft):
+    """A bound the unbounded plan already meets is inactive: the bounded controllers
+    (DAQP screens with the box-only QP, the others solve the whole problem) return the
+    unbounded plan with zero slacks, and a binding bound moves all of them alike."""
+    Np = 30
+    free = KoopmanMPC(double_integrator(), Np, **{k: v for k, v in DOUBLE.items()
+                                                  if k != "y_max"})
+    for z0, ref, binding in [(np.array([0.0, 0.0]), 0.2, False),
+                             (np.array([0.0, 0.5]), 1.0, True)]:
+        free.control_from(z0, [ref])
+        ctrls = _soft_controllers(double_integrator(), Np, soft=soft, **DOUBLE)
+        for c in ctrls.values():
+            c.control_from(z0, [ref])
+        for name, c in ctrls.items():
+            assert c.last.ok, (name, c.last.status)
+            moved = np.max(np.abs(c.last.u - free.last.u))
+            if binding:
+                assert moved > 1e-2, name
+                np.testing.assert_allclose(c.last.u, ctrls["sparse"].last.u, atol=1e-4,
+                                           err_msg=name)
+            else:
+                assert moved < 1e-4, name
+                if soft:
+                    assert np.all(np.abs(c.last.slack) < 1e-7), name
+
+
 def _hard_multipliers(Np, z0):
     """The Lagrange multipliers of y_i <= 0.3 (i = 1..Np) of the hard problem, from an
     independent CVXPY model of the sparse problem (2.39) with the cost (3.5)."""

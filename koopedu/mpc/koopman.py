@@ -138,7 +138,13 @@ class KoopmanMPC(LinearMPC):
     :func:`koopedu.closed_loop` runs the thesis's open-loop (3.5) and periodically
     re-initialized (3.6) modes. Online work per step: the lift, h = G^T z_0 + D r and the
     free output response (matrix-vector products), one warm-started QP solve of m Np
-    variables (plus one slack per step and soft-bounded output), independent of N.
+    variables (plus one slack per step and soft-bounded output), independent of N. With
+    DAQP and output bounds a step first solves the QP with the input box alone and keeps
+    that plan if it meets every output bound, which makes it the exact solution of the
+    whole problem (the slacks are then zero); with soft bounds it next solves the
+    hard-bounded QP in U and keeps that plan if every output multiplier is below
+    ``soft_linear`` (the exact-penalty certificate). Only a step whose bound must really
+    be violated solves the QP with the slacks.
 
     Examples
     --------
@@ -266,30 +272,46 @@ class KoopmanMPC(LinearMPC):
                              np.clip(np.concatenate([lb, lg0]), -_INF, _INF),
                              np.clip(np.concatenate([ub, ug0]), -_INF, _INF), **opts)
         else:
-            import daqp
-
-            self._daqp = daqp.Model()
-            self._daqp_lb = np.clip(lb, -_INF, _INF)
-            self._daqp_ub = np.clip(ub, -_INF, _INF)
             # Rows of Ag that are identically zero (outputs no input can move yet, e.g.
             # y_1 of a double integrator) are checked by hand: daqp 0.11 drops zero rows
             # at setup and then ignores bound updates of the rows after them.
             self._daqp_keep = np.any(Ag != 0, axis=1)
             self._daqp_keep_all = bool(np.all(self._daqp_keep))
-            Ag = Ag[self._daqp_keep]
-            # Set up with the output rows unbounded: the real bounds depend on z_0 and
-            # arrive with each update (a placeholder z_0 could look infeasible).
-            n_g = Ag.shape[0]
-            flag = self._daqp.setup(np.ascontiguousarray(P), q0, np.ascontiguousarray(Ag),
-                                    np.concatenate([self._daqp_ub, np.full(n_g, _INF)]),
-                                    np.concatenate([self._daqp_lb, np.full(n_g, -_INF)]),
-                                    np.zeros(self.n_var + Ag.shape[0], dtype=np.int32))
-            flag = flag[0] if isinstance(flag, tuple) else flag
-            if flag < 0:
-                raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H "
-                                 "positive definite? Try R > 0 or solver='osqp'.")
-            if self.solver_options:             # keys checked in __init__ (DAQP ignores typos)
-                self._daqp.settings = {**self._daqp.settings, **self.solver_options}
+            self._daqp_lb = np.clip(lb, -_INF, _INF)
+            self._daqp_ub = np.clip(ub, -_INF, _INF)
+            self._daqp = self._daqp_model(P, q0, Ag[self._daqp_keep], lb, ub)
+            # Two smaller QPs in U alone that usually settle a step (see _solve): the
+            # input box only, and (for soft bounds) the hard-bounded problem.
+            nU = self.m * self.Np
+            self._daqp_box = (self._daqp_model(P[:nU, :nU], q0[:nU], np.zeros((0, nU)),
+                                               lb[:nU], ub[:nU]) if Ag.shape[0] else None)
+            self._daqp_hard = None
+            if self.n_slack:
+                self._hard_keep = np.any(self._Byc != 0, axis=1)
+                self._daqp_hard = self._daqp_model(P[:nU, :nU], q0[:nU],
+                                                   self._Byc[self._hard_keep], lb[:nU], ub[:nU])
+
+    def _daqp_model(self, P, q0, Ag, lb, ub):
+        """A DAQP model of min 0.5 x^T P x + q^T x, lb <= x <= ub, l <= Ag x <= u.
+
+        It is set up with the general rows unbounded: their real bounds depend on z_0 and
+        arrive with each update (a placeholder z_0 could look infeasible).
+        """
+        import daqp
+
+        model = daqp.Model()
+        n_g = Ag.shape[0]
+        flag = model.setup(np.ascontiguousarray(P), q0, np.ascontiguousarray(Ag),
+                           np.concatenate([np.clip(ub, -_INF, _INF), np.full(n_g, _INF)]),
+                           np.concatenate([np.clip(lb, -_INF, _INF), np.full(n_g, -_INF)]),
+                           np.zeros(P.shape[0] + n_g, dtype=np.int32))
+        flag = flag[0] if isinstance(flag, tuple) else flag
+        if flag < 0:
+            raise ValueError(f"DAQP could not set up the QP (exit flag {flag}); is H "
+                             "positive definite? Try R > 0 or solver='osqp'.")
+        if self.solver_options:                 # keys checked in __init__ (DAQP ignores typos)
+            model.settings = {**model.settings, **self.solver_options}
+        return model
 
     _DAQP_STATUS = {1: "solved", 2: "solved (soft)", -1: "infeasible", -2: "cycling",
                     -3: "unbounded", -4: "iteration limit", -5: "nonconvex",
@@ -312,6 +334,10 @@ class KoopmanMPC(LinearMPC):
         else:
             if lg.size == 0:                    # only the input box: the bounds never change
                 self._daqp.update(f=qv)
+            elif (screened := self._screen(z0, qv)) is not None:
+                return screened
+            elif self._daqp_hard is not None and (hard := self._hard_exact(z0, qv)) is not None:
+                return hard
             else:
                 keep = self._daqp_keep
                 if not self._daqp_keep_all and (np.any(lg[~keep] > 1e-9)
@@ -328,6 +354,54 @@ class KoopmanMPC(LinearMPC):
         if not ok:
             return SolverResult(None, status, False, iterations=iters)
         return self._result(np.asarray(x, float), status, iters)
+
+    def _screen(self, z0, qv) -> SolverResult | None:
+        """Solve the QP with the input box alone; if its plan meets every output bound it
+        is the solution of the whole problem (soft or hard), else return None.
+
+        Exact, not a heuristic: the box-only optimum U* has the least cost J over a set
+        that contains every feasible U, and the slack penalty is >= 0, so (U*, s = 0) is
+        optimal whenever it is feasible. Most steps of a tracking run leave the output
+        bounds inactive, and the box-only QP (m Np variables, no output rows, no slacks)
+        is several times cheaper to solve than the full one.
+        """
+        nU = self.m * self.Np
+        self._daqp_box.update(f=qv[:nU])
+        x, _, flag, info = self._daqp_box.solve()
+        if flag <= 0:
+            return None
+        x = np.asarray(x, float)
+        y = self._Ayc @ z0 + self._Byc @ x
+        if not (np.all(y <= self._ymax_t) and np.all(y >= self._ymin_t)):
+            return None
+        return self._result(np.concatenate([x, np.zeros(self.n_slack)]),
+                            self._DAQP_STATUS.get(int(flag), "solved"),
+                            int(info.get("iterations", -1)))
+
+    def _hard_exact(self, z0, qv) -> SolverResult | None:
+        """Soft bounds: solve the hard-bounded QP in U alone; if it is feasible and every
+        multiplier of its output rows is below ``soft_linear``, (U, s = 0) satisfies the
+        KKT conditions of the soft problem (the multiplier of s_i >= 0 is
+        soft_linear - lambda_i >= 0, and the l2 term has zero slope at s = 0), so it is
+        the soft solution (the exact-penalty property); else return None."""
+        nU = self.m * self.Np
+        free = self._Ayc @ z0
+        lo, hi = self._ymin_t - free, self._ymax_t - free
+        keep = self._hard_keep
+        if not np.all(keep) and (np.any(lo[~keep] > 0) or np.any(hi[~keep] < 0)):
+            return None                             # a row no input moves is violated
+        self._daqp_hard.update(
+            f=qv[:nU], bupper=np.concatenate([self._daqp_ub[:nU], np.clip(hi[keep], -_INF, _INF)]),
+            blower=np.concatenate([self._daqp_lb[:nU], np.clip(lo[keep], -_INF, _INF)]))
+        x, _, flag, info = self._daqp_hard.solve()
+        if flag <= 0:
+            return None
+        lam = np.asarray(info["lam"], float)[nU:]
+        if lam.size and np.max(np.abs(lam)) >= self.soft_linear:
+            return None
+        return self._result(np.concatenate([np.asarray(x, float), np.zeros(self.n_slack)]),
+                            self._DAQP_STATUS.get(int(flag), "solved"),
+                            int(info.get("iterations", -1)))
 
     def _result(self, x, status, iters) -> SolverResult:
         """Unstack x = [U; s] (time-major) into u (m, Np) and slack (n_con, Np)."""
