@@ -271,6 +271,13 @@ def test_nonlinear_mpc_has_one_slack_per_step_too():
     assert np.max(kmpc.last.slack) > 1e-2 and np.all(kmpc.last.slack[0, -10:] < 1e-8)
     np.testing.assert_allclose(nmpc.last.u, kmpc.last.u, atol=1e-4)
     np.testing.assert_allclose(nmpc.last.slack, kmpc.last.slack, atol=1e-5)
+    # SLSQP single shooting (finite differences): same plan and slacks, looser
+    sq = ke.NonlinearMPC(plant, 0.05, Np, method="slsqp", **kw)
+    sq.control(x, [0.5])
+    assert sq.last.ok, sq.last.status
+    assert sq.last.slack.shape == (1, Np)
+    np.testing.assert_allclose(sq.last.u, kmpc.last.u, atol=5e-4)
+    np.testing.assert_allclose(sq.last.slack, kmpc.last.slack, atol=5e-5)
 
 
 # ----------------------------------------------------------------- defect: solvers

@@ -139,6 +139,7 @@ class NonlinearMPC(ProblemView):
         self.last: MPCSolution | None = None
         self._previous_u: np.ndarray | None = None
         self._warm: dict | None = None
+        self._s_scale = max(1.0, self.problem.soft_linear)       # SLSQP: t = c s
         if self.method == "ipopt":
             self._build_ipopt()
 
@@ -320,6 +321,10 @@ class NonlinearMPC(ProblemView):
         return SolverResult(U, status, True, slack=S, iterations=iters, warm=warm), X
 
     # ------------------------------------------------------------ SLSQP, single shooting
+    # The decision vector is v = [U (time-major, m Np); t ((n_con, Np) flattened by rows)],
+    # t = c s with c = max(1, soft_linear): the scaled slacks have O(1) cost gradients
+    # (the l1 weight is then 1); unscaled, SLSQP's line search failed ("Positive
+    # directional derivative") whenever a violation was unavoidable.
     def _slsqp_cost(self, v, x0, ref):
         m, Np, ns = self.m, self.Np, self.n_slack
         U = v[:m * Np].reshape(Np, m).T
@@ -328,23 +333,19 @@ class NonlinearMPC(ProblemView):
             return 1e20
         J = tracking_cost(X[self.output], ref, U, self.Q, self.R, self.QN)
         if ns:                                # one slack per step and bound
-            s = v[m * Np:]
+            s = v[m * Np:] / self._s_scale
             J += self.soft_weight * float(s @ s) + self.soft_linear * float(np.sum(s))
         return J
 
     def _slsqp_constraints(self, v, x0):
-        """Output bounds as g(v) >= 0: [y_max + s - y; y - y_min + s] over i = 1..Np, with
-        v = [U (time-major); s] and s the (n_con, Np) slacks flattened row by row."""
+        """Output bounds as g(v) >= 0: [y_max + s - y; y - y_min + s] over i = 1..Np."""
         m, Np, ns = self.m, self.Np, self.n_slack
         U = v[:m * Np].reshape(Np, m).T
         Y = self.system.simulate(x0, U, self.dt)[self.constrained, 1:]
-        s = v[m * Np:].reshape(-1, Np) if ns else 0.0
-        parts = []
-        up = np.isfinite(self.y_max)
-        lo = np.isfinite(self.y_min)
-        parts.append(((self.y_max[:, None] + s) - Y)[up].ravel())
-        parts.append((Y - (self.y_min[:, None] - s))[lo].ravel())
-        return np.concatenate(parts)
+        s = v[m * Np:].reshape(-1, Np) / self._s_scale if ns else 0.0
+        up, lo = np.isfinite(self.y_max), np.isfinite(self.y_min)
+        return np.concatenate([((self.y_max[:, None] + s) - Y)[up].ravel(),
+                               (Y - (self.y_min[:, None] - s))[lo].ravel()])
 
     def _solve_slsqp(self, x0, ref) -> SolverResult:
         from scipy.optimize import minimize
@@ -356,13 +357,19 @@ class NonlinearMPC(ProblemView):
         else:
             U0 = np.zeros((m, Np))
         U0 = np.clip(U0, self.u_min[:, None], self.u_max[:, None])
-        v0 = np.concatenate([U0.T.reshape(-1), np.zeros(ns)])
+        s0 = np.zeros(ns)
+        if ns:                  # start the slacks at the violations of the initial guess
+            Y0 = self.system.simulate(x0, U0, self.dt)[self.constrained, 1:]
+            viol = np.maximum(Y0 - self.y_max[:, None], self.y_min[:, None] - Y0)
+            s0 = np.nan_to_num(np.maximum(viol, 0.0), posinf=0.0).reshape(-1) * self._s_scale
+        v0 = np.concatenate([U0.T.reshape(-1), s0])
         bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi)
                   for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np), strict=True)]
         bounds += [(0.0, None)] * ns
         cons = []
         if self.n_con:
-            cons = [{"type": "ineq", "fun": self._slsqp_constraints, "args": (x0,)}]
+            cons = [{"type": "ineq", "fun": self._slsqp_constraints,
+                     "args": (x0,)}]
         opts = {"maxiter": 100, "ftol": 1e-6}
         opts.update(self.solver_options)
         res = minimize(self._slsqp_cost, v0, args=(x0, ref), method="SLSQP", bounds=bounds,
@@ -371,8 +378,8 @@ class NonlinearMPC(ProblemView):
         if not res.success:
             return SolverResult(None, status, False, iterations=int(res.nit), warm=warm)
         U = res.x[:m * Np].reshape(Np, m).T
-        return SolverResult(U, status, True, slack=res.x[m * Np:].reshape(-1, Np) if ns else None,
-                            iterations=int(res.nit), warm=warm)
+        slack = res.x[m * Np:].reshape(-1, Np) / self._s_scale if ns else None
+        return SolverResult(U, status, True, slack=slack, iterations=int(res.nit), warm=warm)
 
     def __repr__(self):
         return (f"NonlinearMPC({self.system.name}, horizon={self.Np}, output={self.output}, "
