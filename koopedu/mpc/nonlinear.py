@@ -348,6 +348,11 @@ class NonlinearMPC(ProblemView):
                                (Y - (self.y_min[:, None] - s))[lo].ravel()])
 
     def _solve_slsqp(self, x0, ref) -> SolverResult:
+        """Single shooting with SLSQP. With output bounds it first solves with the input
+        box alone and keeps that plan if it meets every bound: a local minimum of the
+        box-only problem that is feasible is a local minimum of the bounded one (whose
+        cost is the same plus a penalty >= 0), at a fraction of the cost (no slacks, no
+        constraint Jacobian by finite differences)."""
         from scipy.optimize import minimize
 
         m, Np, ns = self.m, self.Np, self.n_slack
@@ -357,29 +362,37 @@ class NonlinearMPC(ProblemView):
         else:
             U0 = np.zeros((m, Np))
         U0 = np.clip(U0, self.u_min[:, None], self.u_max[:, None])
+        box = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi)
+               for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np), strict=True)]
+        opts = {"maxiter": 100, "ftol": 1e-6}
+        opts.update(self.solver_options)
+        iters = 0
+        if self.n_con:                           # the box-only problem first
+            res = minimize(self._slsqp_cost, U0.T.reshape(-1), args=(x0, ref), method="SLSQP",
+                           bounds=box, options=opts)
+            iters = int(res.nit)
+            if res.success and np.all(self._slsqp_constraints(
+                    np.concatenate([res.x, np.zeros(ns)]), x0) >= 0):
+                return SolverResult(res.x.reshape(Np, m).T, str(res.message), True,
+                                    slack=np.zeros((self.problem.n_slack_per_step, Np)),
+                                    iterations=iters, warm=warm)
         s0 = np.zeros(ns)
         if ns:                  # start the slacks at the violations of the initial guess
             Y0 = self.system.simulate(x0, U0, self.dt)[self.constrained, 1:]
             viol = np.maximum(Y0 - self.y_max[:, None], self.y_min[:, None] - Y0)
             s0 = np.nan_to_num(np.maximum(viol, 0.0), posinf=0.0).reshape(-1) * self._s_scale
         v0 = np.concatenate([U0.T.reshape(-1), s0])
-        bounds = [(None if np.isinf(lo) else lo, None if np.isinf(hi) else hi)
-                  for lo, hi in zip(np.tile(self.u_min, Np), np.tile(self.u_max, Np), strict=True)]
-        bounds += [(0.0, None)] * ns
         cons = []
         if self.n_con:
-            cons = [{"type": "ineq", "fun": self._slsqp_constraints,
-                     "args": (x0,)}]
-        opts = {"maxiter": 100, "ftol": 1e-6}
-        opts.update(self.solver_options)
-        res = minimize(self._slsqp_cost, v0, args=(x0, ref), method="SLSQP", bounds=bounds,
-                       constraints=cons, options=opts)
-        status = str(res.message)
+            cons = [{"type": "ineq", "fun": self._slsqp_constraints, "args": (x0,)}]
+        res = minimize(self._slsqp_cost, v0, args=(x0, ref), method="SLSQP",
+                       bounds=box + [(0.0, None)] * ns, constraints=cons, options=opts)
+        status, iters = str(res.message), iters + int(res.nit)
         if not res.success:
-            return SolverResult(None, status, False, iterations=int(res.nit), warm=warm)
+            return SolverResult(None, status, False, iterations=iters, warm=warm)
         U = res.x[:m * Np].reshape(Np, m).T
         slack = res.x[m * Np:].reshape(-1, Np) / self._s_scale if ns else None
-        return SolverResult(U, status, True, slack=slack, iterations=int(res.nit), warm=warm)
+        return SolverResult(U, status, True, slack=slack, iterations=iters, warm=warm)
 
     def __repr__(self):
         return (f"NonlinearMPC({self.system.name}, horizon={self.Np}, output={self.output}, "
