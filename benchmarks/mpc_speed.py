@@ -142,8 +142,10 @@ def main(argv=None):
     lines.extend(bound_lines)
     lines.append("")
     lines.append("One slack per step doubles the QP. A step first solves the box-only QP and "
-                 "keeps its plan when it meets the bound (then exactly optimal), so only the "
-                 "steps where the bound binds pay for the larger QP.\n")
+                 "keeps its plan when it meets the bound (then exactly optimal), then the "
+                 "hard-bounded QP, kept when its multipliers are below the l1 weight (the "
+                 "exact-penalty certificate); only a step whose bound must be violated "
+                 "solves the QP with the slacks.\n")
 
     # Lift size: the dense QP does not grow with N.
     lines.append("## Time per step against the lift dimension N (Np = 100, DAQP direct)\n")
