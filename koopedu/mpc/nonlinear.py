@@ -18,8 +18,10 @@ Two methods:
     from the previous solution; ``last.warm`` records which ran.
 ``"slsqp"``
     Single shooting with ``scipy.optimize.minimize(method="SLSQP")``: only the inputs are
-    variables, the cost simulates the model with numpy RK4, and gradients come from
-    finite differences (Np + 1 simulations per gradient). This is the analogue of the
+    variables (and, for soft output bounds, one slack per step and bound), the cost
+    simulates the model with numpy RK4, and gradients come from finite differences
+    (one simulation per variable, plus one). With output bounds the box-only problem is
+    solved first and kept when its plan meets the bounds. This is the analogue of the
     thesis's MATLAB ``fmincon`` and shows where its 560 s per 10 s simulation
     (Table 3.5) came from. Seconds per step at Np = 100: run it in a closed loop for a
     few steps only.
