@@ -89,3 +89,37 @@ def test_expect_notes_a_number_outside_its_band_and_raises_only_when_strict(caps
         expect(50.0, 1, 10, what="free-run error")
     with pytest.raises(ValueError, match="`low`"):
         expect(1.0, 2, 1, what="x")
+
+
+def _notebook(tmp_path, body: str, name="earlier.ipynb"):
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    imports = nbformat.v4.new_code_cell("import numpy as np")
+    imports.metadata["tags"] = ["imports"]
+    ex = nbformat.v4.new_code_cell(body)
+    ex.metadata["koopedu"] = {"check": "unitXX.twice", "function": "twice"}
+    other = nbformat.v4.new_code_cell("raise RuntimeError('a plain cell is not run')")
+    nb.cells = [imports, other, ex]
+    path = tmp_path / name
+    nbformat.write(nb, path)
+    return path
+
+
+def test_from_notebook_uses_the_learners_earlier_work_or_the_reference(tmp_path, capsys):
+    from koopedu.checks import from_notebook
+
+    def reference(x):
+        return 2 * np.asarray(x)
+
+    done = _notebook(tmp_path, "def twice(x):\n    return np.asarray(x) * 2.0\n")
+    fn = from_notebook(done, "twice", reference, np.ones(2))
+    assert fn is not reference and fn(3.0) == 6.0
+    assert "use your twice (from earlier.ipynb)" in capsys.readouterr().out
+    stub = _notebook(tmp_path, "def twice(x):\n    raise NotImplementedError()\n", "stub.ipynb")
+    assert from_notebook(stub, "twice", reference, np.ones(2)) is reference
+    assert "not done yet" in capsys.readouterr().out
+    assert from_notebook(tmp_path / "missing.ipynb", "twice", reference) is reference
+    assert "was not found" in capsys.readouterr().out
+    assert from_notebook(done, "thrice", reference) is reference
+    assert "defines no `thrice`" in capsys.readouterr().out

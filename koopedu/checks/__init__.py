@@ -6,7 +6,17 @@ a :class:`CheckReport`. It says "public checks passed", never "all tests passed"
 """
 
 from . import unit00, unit01, unit02, unit03, unit04, unit05, unit06, unit07
-from ._core import Case, CheckReport, expect, fallback, run_check, strict
+from ._core import (
+    Case,
+    CheckReport,
+    exercise_namespace,
+    expect,
+    fallback,
+    from_notebook,
+    run_check,
+    strict,
+)
 
-__all__ = ["Case", "CheckReport", "expect", "fallback", "run_check", "strict", "unit00", "unit01", "unit02",
+__all__ = ["Case", "CheckReport", "exercise_namespace", "expect", "fallback", "from_notebook",
+           "run_check", "strict", "unit00", "unit01", "unit02",
            "unit03", "unit04", "unit05", "unit06", "unit07"]

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 
 from .._grading import ReferenceBlocked, blocked, unwrap
 
-__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict"]
+__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict",
+           "exercise_namespace", "from_notebook"]
 
 PASS, FAIL = "PASS", "FAIL"
 
@@ -252,3 +253,82 @@ def expect(value, low: float, high: float, *, what: str, why: str = "") -> bool:
     print(f"note: {message}." + (f" {why}" if why else "")
           + " (Expected if you changed a seed, a size or a setting above.)")
     return False
+
+
+def exercise_namespace(path) -> dict:
+    """Run a notebook's imports cell and all its exercise cells, as saved, in a fresh
+    namespace, and return the namespace (the learner's functions and classes by name).
+
+    The imports cell is the code cell tagged ``imports`` (else the first code cell); the
+    exercise cells are the code cells with metadata ``koopedu.function``, which the course
+    keeps self-contained given the imports. A cell that raises is skipped (its names are
+    then missing), so an unfinished notebook still yields what is done.
+
+    Parameters
+    ----------
+    path : str or Path
+        The notebook, e.g. ``"04_dense_mpc.ipynb"`` beside the one that is running.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` does not exist or is not a notebook.
+    """
+    from pathlib import Path
+
+    import nbformat
+
+    p = Path(path)
+    if not p.is_file() or p.suffix != ".ipynb":
+        raise ValueError(f"`path` must be a notebook file, got {str(path)!r} (not found)")
+    nb = nbformat.read(p, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    tagged = [c for c in code if "imports" in c.metadata.get("tags", [])]
+    cells = ([tagged[0] if tagged else code[0]] if code else []) + [
+        c for c in code if "function" in c.metadata.get("koopedu", {})]
+    namespace: dict = {"__name__": "__koopedu_exercise__"}
+    for cell in cells:
+        try:
+            exec(compile(cell.source, f"<{p.name}>", "exec"), namespace)
+        except Exception:  # noqa: BLE001 - an unfinished cell: its names stay missing
+            continue
+    return namespace
+
+
+def from_notebook(path, function: str, reference: Callable, *probe_args,
+                  verbose: bool = True, **probe_kwargs) -> Callable:
+    """The learner's ``function`` from another unit's notebook, else koopedu's ``reference``.
+
+    A later unit uses what the learner built in an earlier one (unit 05 runs the controller
+    written in unit 04): the earlier notebook's exercise cells are run as saved
+    (:func:`exercise_namespace`), and :func:`fallback` decides on a probe call, printing
+    whose implementation the cells below use.
+
+    Parameters
+    ----------
+    path : str or Path
+        The earlier unit's notebook (save it after doing its exercises).
+    function : str
+        The name its exercise cell defines.
+    reference : callable
+        koopedu's implementation with the same signature.
+    *probe_args, **probe_kwargs
+        The probe call, as for :func:`fallback`.
+    """
+    from pathlib import Path
+
+    try:
+        namespace = exercise_namespace(path)
+    except ValueError:
+        if verbose:
+            print(f"note: {Path(path).name} was not found here; the cells below use "
+                  "koopedu's reference implementation.")
+        return unwrap(reference)
+    student = namespace.get(function)
+    if student is None:
+        if verbose:
+            print(f"note: {Path(path).name} defines no `{function}` yet; the cells below use "
+                  "koopedu's reference implementation.")
+        return unwrap(reference)
+    return fallback(student, reference, *probe_args, name=f"{function} (from {Path(path).name})",
+                    verbose=verbose, **probe_kwargs)

@@ -1,0 +1,9 @@
+"""Typical wrong answers to the exercises, one module per unit (``unitNN.py``).
+
+Each module defines ``WRONG = {"unitNN.exercise": {"what is wrong": "source", ...}}``:
+the source defines the exercise's function (the name in the exercise cell's metadata
+``koopedu.function``) the way a learner typically gets it wrong. ``tests/test_exercises.py``
+runs each one after the notebook's imports cell and requires the public check to fail. The
+entry named ``"wrapper of the library's reference"`` only calls koopedu's own answer; the
+check must refuse it (koopedu._grading).
+"""
