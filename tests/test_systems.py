@@ -91,7 +91,7 @@ def test_cart_pendulum_matches_independent_lagrangian():
 
 
 def test_thesis_printed_equations_differ_from_lagrangian():
-    """The printed (2.50)-(2.51) fail the same comparison (the errata of REFERENCES s.1)."""
+    """The printed (2.50)-(2.51) fail the same comparison (their sign and missing-term errata)."""
     f_xdd, f_thdd = lagrangian_accelerations()
     printed = ke.CartPendulum.thesis_printed()
     p = printed.params
@@ -178,7 +178,7 @@ def test_slow_manifold_map_and_koopman_matrix():
 
 def test_slow_manifold_continuous_invariant_subspace():
     lam, mu = -0.5, -2.0
-    sm = ke.SlowManifold(lam, mu, continuous=True)
+    sm = ke.systems.SlowManifoldFlow(lam, mu)
     X = sm.simulate([1.0, 0.5], np.zeros((0, 200)), 0.01)
     # exact solution: x1 = e^{lam t}; x2 = b e^{2 lam t} + (x2(0) - b) e^{mu t}, b = mu/(mu - 2 lam)
     t = 2.0
@@ -209,3 +209,110 @@ def test_control_system_rejects_bad_construction():
         ke.ControlSystem(lambda x, u: x, 0, 1)
     with pytest.raises(ValueError, match="state_names"):
         ke.ControlSystem(lambda x, u: x, 2, 1, state_names=["a"])
+
+
+# --------------------------------------------------------------------------- discrete maps
+def test_slow_manifold_is_a_discrete_map_with_exact_jacobians():
+    """The map's Jacobian is [[lam, 0], [2 (lam^2 - mu) x1, mu]]; f, linearize and
+    casadi_f do not silently mean a flow."""
+    sm = ke.SlowManifold(lam=0.9, mu=0.3)
+    assert isinstance(sm, ke.systems.DiscreteSystem) and sm.dt == 1.0
+    x0 = np.array([0.7, -0.4])
+    Ad, Bd = sm.jacobians(x0)
+    np.testing.assert_allclose(Ad, [[0.9, 0.0], [2 * (0.81 - 0.3) * 0.7, 0.3]], rtol=1e-14)
+    assert Bd.shape == (2, 0)
+    for call, hint in [(lambda: sm.f(x0, None), "map"), (lambda: sm.linearize(x0), "jacobians"),
+                       (lambda: sm.casadi_f(), "casadi_map")]:
+        with pytest.raises(TypeError, match=hint):
+            call()
+    np.testing.assert_allclose(np.array(sm.casadi_step()(x0, [])).ravel(), sm.step(x0), rtol=1e-15)
+    with pytest.raises(ValueError, match="dt"):
+        sm.simulate(x0, np.zeros((0, 3)), dt=0.1)
+
+
+def test_local_linearization_of_a_map_is_exact_at_its_point():
+    """Before: the continuous flow was linearized and the one-step error at the
+    linearization point itself was 1.77 here."""
+    sm = ke.SlowManifold(lam=0.9, mu=0.5)
+    x0 = np.array([0.8, -0.6])
+    lin = ke.local_linearization(sm, x0, np.zeros(0), 1.0)
+    step = lin.simulate(x0, np.zeros((0, 1)))[:, 1]
+    assert np.max(np.abs(step - sm.step(x0, None))) <= 1e-15
+    # the map is linear in x2: exact one step from every state with the same x1
+    xs = np.vstack([np.full(7, x0[0]), np.linspace(-2, 2, 7)])
+    pred = lin.simulate(xs, np.zeros((0, 7, 1)))[:, :, 1]
+    np.testing.assert_allclose(pred, sm.step(xs, None), atol=1e-14)
+
+
+def test_local_linearization_of_a_linear_map_is_exact_everywhere():
+    """With lam^2 = mu the slow-manifold map is linear: its linearization anywhere
+    reproduces every trajectory."""
+    sm = ke.SlowManifold(lam=0.8, mu=0.64)
+    lin = ke.local_linearization(sm, np.array([0.3, 0.1]), np.zeros(0), 1.0)
+    x0s = np.random.default_rng(0).uniform(-3, 3, size=(2, 5))
+    np.testing.assert_allclose(lin.simulate(x0s, np.zeros((0, 5, 40))),
+                               sm.simulate(x0s, np.zeros((0, 5, 40))), atol=1e-13)
+
+
+def test_user_discrete_system_shapes_and_jacobians():
+    F = lambda x, u: ops.vstack([x[0] + 0.1 * x[1], 0.9 * x[1] + ops.sin(x[0]) * u[0]])  # noqa: E731
+    sys = ke.systems.DiscreteSystem(F, 2, 1, dt=0.1)
+    rng = np.random.default_rng(0)
+    x0s, Us = rng.normal(size=(2, 3)), rng.normal(size=(1, 3, 20))
+    Xb = sys.simulate(x0s, Us)
+    assert Xb.shape == (2, 3, 21)
+    x = x0s[:, 1]
+    for k in range(20):
+        x = np.array([x[0] + 0.1 * x[1], 0.9 * x[1] + np.sin(x[0]) * Us[0, 1, k]])
+    np.testing.assert_allclose(Xb[:, 1, -1], x, rtol=1e-14)
+    np.testing.assert_allclose(sys.simulate(x0s[:, 1], Us[:, 1]), Xb[:, 1], rtol=1e-15)
+    Ad, Bd = sys.jacobians([0.5, 1.0], [2.0])
+    np.testing.assert_allclose(Ad, [[1.0, 0.1], [np.cos(0.5) * 2.0, 0.9]], rtol=1e-14)
+    np.testing.assert_allclose(Bd, [[0.0], [np.sin(0.5)]], rtol=1e-14)
+    numpy_only = ke.systems.DiscreteSystem(lambda x, u: np.asarray(x, dtype=float) ** 2 + u, 1, 1)
+    Ad, Bd = numpy_only.jacobians([0.3], [0.0])
+    assert Ad[0, 0] == pytest.approx(0.6, rel=1e-8) and Bd[0, 0] == pytest.approx(1.0, rel=1e-8)
+
+
+def test_slow_manifold_continuous_flag_is_deprecated():
+    with pytest.warns(DeprecationWarning, match="SlowManifoldFlow"):
+        flow = ke.SlowManifold(-0.5, -2.0, continuous=True)
+    assert isinstance(flow, ke.systems.SlowManifoldFlow) and isinstance(flow, ke.ControlSystem)
+
+
+@pytest.mark.parametrize("make", [lambda: ke.SlowManifold(), lambda: ke.VanDerPol(),
+                                  lambda: ke.systems.SlowManifoldFlow()])
+def test_simulate_checks_the_rows_of_U(make):
+    """Every system refuses U with the wrong number of rows, naming U and both shapes.
+    Before: the slow-manifold map ignored U."""
+    sys = make()
+    wrong = np.zeros((sys.n_inputs + 1, 5))
+    with pytest.raises(ValueError, match=r"`U`.*\(" + str(sys.n_inputs) + r", .*found \("
+                       + str(sys.n_inputs + 1) + ", 5\\)"):
+        sys.simulate(np.zeros(2), wrong, 1.0)
+
+
+# --------------------------------------------------------------------------- user f probe
+@pytest.mark.parametrize("f, found", [
+    (lambda x, u: x[:1], r"\(1,?"),                                    # one row for 2 states
+    (lambda x, u: ops.vstack([x[1], -x[0]]) if np.ndim(x) == 1 else x[:1] + u, r"\(1, 2\)"),
+    (lambda x, u: np.ones(3), r"\(3,\)"),
+])
+def test_control_system_probes_what_f_returns(f, found):
+    """Before: an f returning one row for n_states = 2 was broadcast into a silently wrong
+    trajectory."""
+    with pytest.raises(ValueError, match=r"`f`.*shape \(2,?.*" + found):
+        ke.ControlSystem(f, n_states=2, n_inputs=1)
+
+
+def test_probe_names_f_when_it_fails_and_tolerates_nonfinite_values():
+    with pytest.raises(ValueError, match="`f`.*IndexError"):
+        ke.ControlSystem(lambda x, u: ops.vstack([x[1], x[2]]), n_states=2, n_inputs=1)
+    with pytest.raises(ValueError, match="`F`"):
+        ke.systems.DiscreteSystem(lambda x, u: x[:1], n_states=2, n_inputs=0)
+    singular = ke.ControlSystem(lambda x, u: ops.vstack([ops.log(x[0] - 100.0)]), 1, 0)
+    assert singular.n_states == 1
+    # (n, 1) for one state is accepted and stepped as (n,)
+    col = ke.ControlSystem(lambda x, u: np.reshape(-np.asarray(x), (-1, 1)) if np.ndim(x) == 1
+                           else -np.asarray(x), 2, 0)
+    assert col.step(np.ones(2), None, 0.1).shape == (2,)

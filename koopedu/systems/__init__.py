@@ -1,12 +1,14 @@
-"""Models: any user system via `ControlSystem`, and the course's named models."""
+"""Models: any user system via `ControlSystem` (a flow dx/dt = f(x, u)) or
+`DiscreteSystem` (a map x+ = F(x, u)), and the course's named models."""
 
 from . import ops
-from .base import ControlSystem, rk4_step
+from .base import ControlSystem, System, rk4_step
 from .cartpendulum import CartPendulum, PendulumParams
+from .discrete import DiscreteSystem
 from .lander import LanderParams, LandingRun, PlanarLander, VerticalLander
-from .slowmanifold import SlowManifold
+from .slowmanifold import SlowManifold, SlowManifoldFlow
 from .vanderpol import VanDerPol
 
-__all__ = ["ops", "ControlSystem", "rk4_step", "CartPendulum", "PendulumParams",
-           "SlowManifold", "VanDerPol", "LanderParams", "LandingRun", "PlanarLander",
-           "VerticalLander"]
+__all__ = ["ops", "System", "ControlSystem", "DiscreteSystem", "rk4_step", "CartPendulum",
+           "PendulumParams", "SlowManifold", "SlowManifoldFlow", "VanDerPol", "LanderParams",
+           "LandingRun", "PlanarLander", "VerticalLander"]
