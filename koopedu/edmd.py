@@ -10,9 +10,12 @@ inputs stacked, (N + m) x K) and the successors Z+ = psi(Y), the normal equation
 
     G = (1/K) W W^T,    V = (1/K) Z+ W^T,    [A B] G = V
 
-have matrices whose size does not depend on the number of samples K. An optional ridge
-adds ``ridge * I`` to G (Tikhonov regularization), which removes the spurious eigenvalues
-outside the unit circle that unregularized EDMD can produce (REFERENCES.md s.3).
+have matrices whose size does not depend on the number of samples K, so :func:`edmd`
+accumulates G and V over blocks of columns and never holds the whole lifted data.
+An optional ridge adds ``ridge * I`` to G (Tikhonov regularization). A ridge shrinks
+the fitted operator toward 0, so it damps the spurious eigenvalues outside the unit
+circle that unregularized EDMD can produce, pulling them inward; it does not remove
+them by construction, which is why :func:`edmd` still checks the spectral radius.
 """
 
 from __future__ import annotations
@@ -26,8 +29,13 @@ import scipy.linalg
 from ._validation import ShapeError, as_array, check_nonnegative, check_positive
 from .data import Snapshots
 from .lifting import IdentityLift, Lift
+from .systems import DiscreteSystem
 
-__all__ = ["SpectralWarning", "KoopmanPredictor", "edmd", "local_linearization"]
+__all__ = ["SpectralWarning", "KoopmanPredictor", "normal_equations", "edmd",
+           "local_linearization"]
+
+BLOCK_COLUMNS = 4096
+"""Columns lifted at a time by :func:`normal_equations` (a block of 100 features is 3 MB)."""
 
 
 class SpectralWarning(UserWarning):
@@ -69,6 +77,18 @@ class KoopmanPredictor:
             raise ShapeError(f"`B` must have shape ({N}, m), found {self.B.shape}")
         if self.C.shape[1] != N:
             raise ShapeError(f"`C` must have shape (n, {N}), found {self.C.shape}")
+        n = self.C.shape[0]
+        if isinstance(self.lift, Lift):
+            n_in, n_out = self.lift.n_states, self.lift.n_lift
+        elif callable(self.lift):
+            n_in, n_out = n, int(np.shape(self.lift(np.zeros(n)))[0])
+        else:
+            raise ValueError(f"`lift` must be a koopedu Lift, got {type(self.lift).__name__}")
+        if n_out != N:
+            raise ShapeError(f"`lift` gives {n_out} lifted states but `A` is {N} x {N}: the "
+                             "lift must be the one A was fitted on")
+        if n_in != n:
+            raise ShapeError(f"`lift` acts on {n_in} states but `C` has {n} rows (one per state)")
 
     @property
     def n_lift(self) -> int:
@@ -143,18 +163,62 @@ def _check_spectrum(A: np.ndarray, ridge: float, tol: float) -> None:
         warnings.warn(
             f"the fitted A has spectral radius {rho:.3g} (eigenvalues outside the unit circle, "
             f"ridge = {ridge:g}); free runs and the MPC prediction matrices may blow up. "
-            "A small ridge (e.g. ridge=1e-8) usually removes these spurious eigenvalues.",
+            "A small ridge (e.g. ridge=1e-8) damps these spurious eigenvalues (pulls them "
+            "inward); check the spectral radius again after refitting.",
             SpectralWarning, stacklevel=3)
+
+
+def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarray]:
+    """The matrices of the normal equations (2.38), G = W W^T / K and V = Z+ W^T / K.
+
+    W = [psi(X); U] and Z+ = psi(Y) are lifted :data:`BLOCK_COLUMNS` columns at a time and
+    their products summed, so memory stays O(N^2) whatever K is; the result equals the
+    products of the full matrices up to rounding.
+
+    Parameters
+    ----------
+    data : Snapshots
+        X, Y of shape (n, K) and U of shape (m, K), K >= 1.
+    lift : Lift
+        psi, n states to N lifted states.
+
+    Returns
+    -------
+    G : array, shape (N + m, N + m)
+    V : array, shape (N, N + m)
+    """
+    X, Y, U = data.X, data.Y, data.U
+    N, m, K = lift.n_lift, data.n_inputs, data.n_samples
+    G = np.zeros((N + m, N + m))
+    V = np.zeros((N, N + m))
+    W = np.empty((N + m, min(K, BLOCK_COLUMNS)))
+    for start in range(0, K, BLOCK_COLUMNS):
+        stop = min(start + BLOCK_COLUMNS, K)
+        Wb = W[:, :stop - start]
+        Wb[:N] = lift(X[:, start:stop])
+        Wb[N:] = U[:, start:stop]
+        G += Wb @ Wb.T
+        V += lift(Y[:, start:stop]) @ Wb.T
+    G /= K
+    V /= K
+    return G, V
 
 
 def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float = 0.05
          ) -> KoopmanPredictor:
     """Fit a Koopman predictor by EDMD with control, via the normal equations (2.37)-(2.38).
 
+    G and V come from :func:`normal_equations`; [A B] (G + ridge I) = V is solved by a
+    Cholesky factorization, or, when G + ridge I is not numerically positive definite (a
+    rank-deficient dictionary without a ridge), by the pseudoinverse, which gives the
+    minimum-norm solution of (2.35). That solution depends on which tiny singular values
+    the pseudoinverse cuts off, so without a ridge an ill-conditioned fit is not
+    reproducible across machines; a ridge makes G + ridge I positive definite.
+
     Parameters
     ----------
     data : Snapshots
-        X, Y of shape (n, K) and U of shape (m, K).
+        X, Y of shape (n, K) and U of shape (m, K), K >= 1 samples.
     lift : Lift
         The dictionary psi, mapping n states to N lifted states.
     ridge : float
@@ -167,6 +231,12 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     KoopmanPredictor
         With C = [I 0] if the lift includes the state (Remark 2.1), otherwise C from the
         least-squares problem (2.36), C = X Z^+.
+
+    Warns
+    -----
+    UserWarning
+        If there are fewer samples K than unknowns N + m per row of [A B]: G is then
+        singular and the fit is not unique.
 
     Examples
     --------
@@ -186,66 +256,89 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     if lift.n_states != data.n_states:
         raise ShapeError(f"`lift` acts on {lift.n_states} states but `data` has {data.n_states}")
     ridge = check_nonnegative(ridge, "ridge")
-    Z = lift(data.X)
-    Zp = lift(data.Y)
-    if not (np.all(np.isfinite(Z)) and np.all(np.isfinite(Zp))):
+    N, m, K = lift.n_lift, data.n_inputs, data.n_samples
+    if K == 0:
+        raise ValueError("`data` has 0 samples; EDMD needs at least one snapshot (x, y, u)")
+    if K < N + m:
+        warnings.warn(f"`data` has {K} samples, fewer than the N + m = {N} + {m} = {N + m} "
+                      "unknowns in each row of [A B]: the Gram matrix is singular and the fit "
+                      "is not unique; collect more samples, use a smaller lift or a ridge",
+                      UserWarning, stacklevel=2)
+    G, V = normal_equations(data, lift)                     # (2.38)
+    if not (np.all(np.isfinite(G)) and np.all(np.isfinite(V))):
         raise ValueError("the lift produced NaN or infinite values on `data`")
-    N, K = Z.shape
-    m = data.n_inputs
-    W = np.vstack([Z, data.U])
-    G = (W @ W.T) / K                     # (2.38), (N+m) x (N+m)
-    V = (Zp @ W.T) / K                    # (2.38), N x (N+m)
     Greg = G + ridge * np.eye(N + m)
-    try:
-        M = scipy.linalg.solve(Greg, V.T, assume_a="pos").T   # [A B] Greg = V   (2.37)
-    except (np.linalg.LinAlgError, scipy.linalg.LinAlgError, ValueError):
-        M = V @ np.linalg.pinv(Greg)       # rank-deficient G: the minimum-norm solution (2.35)
+    try:                                                    # [A B] Greg = V   (2.37)
+        M = scipy.linalg.cho_solve(scipy.linalg.cho_factor(Greg, check_finite=False),
+                                   V.T, check_finite=False).T
+    except np.linalg.LinAlgError:                           # not positive definite
+        M = V @ np.linalg.pinv(Greg)                        # minimum-norm solution (2.35)
     A, B = M[:, :N], M[:, N:]
     C = lift.state_matrix()
     if C is None:                          # (2.36): C = argmin ||X - C Z||
-        C = np.linalg.lstsq(Z.T, data.X.T, rcond=None)[0].T
+        C = np.linalg.lstsq(lift(data.X).T, data.X.T, rcond=None)[0].T
     info = {"ridge": ridge, "cond_G": float(np.linalg.cond(Greg)), "n_samples": K}
     _check_spectrum(A, ridge, spectral_tol)
     return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)
 
 
-def local_linearization(system, x0, u0, dt: float) -> KoopmanPredictor:
-    """Local linearization of ``system`` at (x0, u0), discretized exactly (zero-order hold).
+def local_linearization(system, x0, u0, dt: float | None = None) -> KoopmanPredictor:
+    """Local linearization of ``system`` at (x0, u0) as a linear predictor on z = [x; 1].
 
-    The continuous model dx/dt ~ f(x0, u0) + Ac (x - x0) + Bc (u - u0) is affine unless
-    (x0, u0) is an equilibrium. Its exact discretization is written as a linear predictor
-    on the lifted state z = [x; 1] (so it has the same ``simulate`` as EDMD's predictors):
+    Korda and Mezic's "local linearization" baseline (their Table 1). The linear model is
+    affine unless (x0, u0) is an equilibrium, so it is written on the lifted state
+    z = [x; 1] (and has the same ``simulate`` as EDMD's predictors):
 
         [x+; 1] = [[Ad, e], [0, 1]] [x; 1] + [[Bd]; [0]] u
 
-    with Ad = expm(Ac dt), Bd = int_0^dt expm(Ac s) ds Bc and e collecting the offsets.
-    This is Korda and Mezic's "local linearization" baseline (their Table 1).
+    - A :class:`~koopedu.systems.ControlSystem` (a flow): dx/dt ~ f(x0, u0) + Ac (x - x0)
+      + Bc (u - u0), discretized exactly with u held over the step (zero-order hold):
+      Ad = expm(Ac dt), Bd = int_0^dt expm(Ac s) ds Bc, and e collects the offsets.
+    - A :class:`~koopedu.systems.DiscreteSystem` (a map): x+ ~ F(x0, u0) + Ad (x - x0)
+      + Bd (u - u0) with the map's Jacobians Ad = dF/dx, Bd = dF/du, so the one-step
+      prediction from (x0, u0) is exact, e = F(x0, u0) - Ad x0 - Bd u0.
 
     Parameters
     ----------
-    system : ControlSystem
+    system : ControlSystem or DiscreteSystem
     x0 : array, shape (n,)
     u0 : array, shape (m,)
     dt : float
-        Sampling time, s.
+        Sampling time, s. Required for a flow; for a map it defaults to ``system.dt`` and
+        must equal it.
+
+    Returns
+    -------
+    KoopmanPredictor
+        A (n+1, n+1), B (n+1, m), C = [I 0] (n, n+1); ``info`` holds x0, u0 and the
+        Jacobians (``Ac``, ``Bc`` for a flow; ``Ad``, ``Bd`` for a map).
     """
-    dt = check_positive(dt, "dt")
     x0 = as_array(x0, "x0", ndim=1)
-    u0 = as_array(np.atleast_1d(u0), "u0", ndim=1)
-    Ac, Bc = system.linearize(x0, u0)
-    f0 = system.f(x0, u0)
-    n, m = Bc.shape
-    # Block matrix exponential: d/dt [dx; du; 1] with du and 1 held constant.
-    Mc = np.zeros((n + m + 1, n + m + 1))
-    Mc[:n, :n] = Ac
-    Mc[:n, n:n + m] = Bc
-    Mc[:n, -1] = f0
-    Md = scipy.linalg.expm(Mc * dt)
-    Ad, Bd, cd = Md[:n, :n], Md[:n, n:n + m], Md[:n, -1]
-    # x+ = x0 + Ad (x - x0) + Bd (u - u0) + cd  =  Ad x + Bd u + e
-    e = x0 - Ad @ x0 - Bd @ u0 + cd
+    u0 = as_array(np.atleast_1d(u0) if u0 is not None else np.zeros(0), "u0", ndim=1)
+    n, m = system.n_states, system.n_inputs
+    if isinstance(system, DiscreteSystem):
+        dt = system.dt if dt is None else dt
+        system.step(x0, u0, dt)                         # checks shapes and dt
+        Ad, Bd = system.jacobians(x0, u0)
+        e = system.map(x0, u0) - Ad @ x0 - Bd @ u0
+        info = {"x0": x0, "u0": u0, "Ad": Ad, "Bd": Bd}
+    else:
+        if dt is None:
+            raise ValueError("`dt` is needed to discretize a continuous-time system")
+        dt = check_positive(dt, "dt")
+        Ac, Bc = system.linearize(x0, u0)
+        f0 = system.f(x0, u0)
+        # Block matrix exponential: d/dt [dx; du; 1] with du and 1 held constant.
+        Mc = np.zeros((n + m + 1, n + m + 1))
+        Mc[:n, :n] = Ac
+        Mc[:n, n:n + m] = Bc
+        Mc[:n, -1] = f0
+        Md = scipy.linalg.expm(Mc * dt)
+        Ad, Bd, cd = Md[:n, :n], Md[:n, n:n + m], Md[:n, -1]
+        # x+ = x0 + Ad (x - x0) + Bd (u - u0) + cd  =  Ad x + Bd u + e
+        e = x0 - Ad @ x0 - Bd @ u0 + cd
+        info = {"x0": x0, "u0": u0, "Ac": Ac, "Bc": Bc}
     A = np.block([[Ad, e[:, None]], [np.zeros((1, n)), np.ones((1, 1))]])
     B = np.vstack([Bd, np.zeros((1, m))])
     lift = IdentityLift(n, constant=True)
-    info = {"x0": x0, "u0": u0, "Ac": Ac, "Bc": Bc}
     return KoopmanPredictor(A, B, lift.state_matrix(), lift, dt=dt, info=info)

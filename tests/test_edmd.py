@@ -163,7 +163,7 @@ def test_bad_inputs_raise_value_error(call, match):
 
 
 def korda_mezic_vdp(n_centers=100, n_test=100, seed=0):
-    """REFERENCES.md s.2: 1000 x 200 samples, thin plate RBFs uniform on [-1,1]^2, square
+    """Korda and Mezic (2018): 1000 x 200 samples, thin plate RBFs uniform on [-1,1]^2, square
     wave test of 3 s. Returns mean rRMSE (%) of Koopman and of local linearization at 0."""
     rng = np.random.default_rng(seed)
     vdp, dt = ke.VanDerPol(), 0.01
@@ -186,3 +186,62 @@ def test_korda_mezic_van_der_pol_table_1():
           f"local linearization at 0 {lin0:.1f} % (912.5 %)")
     assert 15.0 <= koop <= 30.0
     assert lin0 >= 10 * koop
+
+
+# --------------------------------------------------------------------------- refusals
+def test_predictor_refuses_a_lift_of_the_wrong_size():
+    """Before: accepted, and failed later inside simulate."""
+    with pytest.raises(ValueError, match="lift.*3 x 3"):
+        ke.KoopmanPredictor(np.eye(3), np.zeros((3, 1)), np.eye(2, 3), ke.IdentityLift(2))
+    with pytest.raises(ValueError, match="lift"):
+        ke.KoopmanPredictor(np.eye(4), np.zeros((4, 1)), np.eye(2, 4), ke.IdentityLift(3))
+    ok = ke.KoopmanPredictor(np.eye(3), np.zeros((3, 1)), np.eye(2, 3),
+                             ke.IdentityLift(2, constant=True))
+    assert ok.simulate(np.ones(2), np.zeros((1, 2))).shape == (2, 3)
+
+
+def test_edmd_refuses_zero_samples_and_warns_on_too_few():
+    lift = ke.RBFLift(np.random.default_rng(0).normal(size=(2, 10)), "gauss")   # N = 12
+    empty = ke.Snapshots(np.zeros((2, 0)), np.zeros((2, 0)), np.zeros((1, 0)))
+    with pytest.raises(ValueError, match="0 samples"):
+        ke.edmd(empty, lift)
+    X = np.random.default_rng(1).normal(size=(2, 8))
+    few = ke.Snapshots(X, 0.5 * X, np.ones((1, 8)))
+    with pytest.warns(UserWarning, match="8 samples.*13"):
+        ke.edmd(few, lift, ridge=1e-6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        X = np.random.default_rng(1).normal(size=(2, 13))
+        ke.edmd(ke.Snapshots(X, 0.5 * X, np.ones((1, 13))), lift, ridge=1e-6)
+
+
+# --------------------------------------------------------------------------- blocked fit
+def plain_normal_equations(data, lift, ridge):
+    """(2.37)-(2.38) on the whole lifted data at once, solved by numpy."""
+    W = np.vstack([lift(data.X), data.U])
+    K = W.shape[1]
+    G, V = W @ W.T / K, lift(data.Y) @ W.T / K
+    return np.linalg.solve(G + ridge * np.eye(G.shape[0]), V.T).T
+
+
+def test_blocked_fit_agrees_with_the_plain_normal_equations():
+    """Korda and Mezic's Van der Pol recipe at a small size, over several blocks of
+    columns (K = 10000 > BLOCK_COLUMNS, with a ragged last block)."""
+    from koopedu.edmd import BLOCK_COLUMNS, normal_equations
+
+    rng = np.random.default_rng(4)
+    vdp, dt = ke.VanDerPol(), 0.01
+    data = ke.collect(vdp, rng.uniform(-1, 1, size=(2, 100)),
+                      ke.signals.random_uniform(100, 100, seed=rng), dt)
+    assert data.n_samples > 2 * BLOCK_COLUMNS and data.n_samples % BLOCK_COLUMNS
+    lift = ke.RBFLift(ke.select_centers(data.X, 20, method="uniform",
+                                        bounds=[[-1, 1], [-1, 1]], seed=rng), "thin_plate")
+    G, V = normal_equations(data, lift)
+    W = np.vstack([lift(data.X), data.U])
+    np.testing.assert_allclose(G, W @ W.T / data.n_samples, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(V, lift(data.Y) @ W.T / data.n_samples, rtol=1e-12, atol=1e-14)
+    model = ke.edmd(data, lift, ridge=1e-10)
+    AB = plain_normal_equations(data, lift, 1e-10)
+    M = np.hstack([model.A, model.B])
+    assert np.max(np.abs(M - AB)) <= 1e-8 * np.max(np.abs(AB))
+    np.testing.assert_array_equal(model.C, np.eye(2, 22))
