@@ -15,6 +15,7 @@ features.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import combinations_with_replacement
@@ -30,9 +31,15 @@ __all__ = ["RBFKind", "RBF_TABLE", "rbf", "select_centers", "Lift", "RBFLift", "
 
 # --------------------------------------------------------------------------- Table 2.1
 def _xlogx_half(r2: np.ndarray, power: float) -> np.ndarray:
-    """r_s^(power/2) * log(sqrt(r_s)), with its limit 0 at r_s = 0 (power > 0)."""
-    pos = r2 > 0
-    out = np.log(r2, out=np.zeros_like(r2), where=pos)   # log r_s, and 0 where r_s = 0
+    """r_s^(power/2) * log(sqrt(r_s)) = 0.5 r_s^(power/2) log(r_s), with its limit 0 at
+    r_s = 0 (power > 0).
+
+    The logarithm is taken of max(r_s, tiny), tiny the smallest normal float, so that
+    r_s = 0 gives 0 * log(tiny) = 0 with no masked evaluation (the only other values
+    affected are subnormal r_s < 2.3e-308, whose exact result is below 1e-305 in size).
+    """
+    out = np.maximum(r2, np.finfo(float).tiny)
+    np.log(out, out=out)
     out *= 0.5
     out *= r2 if power == 2.0 else np.power(r2, power / 2.0)
     return out
@@ -173,15 +180,25 @@ class Lift:
         return self.n_lift
 
     def __call__(self, X) -> np.ndarray:
-        """Lift states: X (n,) -> z (N,), or X (n, K) -> Z (N, K)."""
-        X = np.asarray(X, dtype=float)
+        """Lift states: X (n,) -> z (N,), or X (n, K) -> Z (N, K).
+
+        Raises a ``ValueError`` naming ``X`` if it has the wrong number of rows or holds
+        NaN or infinite entries (a lifted NaN would spread silently through a fit or a
+        prediction).
+        """
+        X = as_array(X, "X")
         single = X.ndim == 1
         if X.ndim not in (1, 2) or X.shape[0] != self.n_states:
             raise ShapeError(f"`X` must have shape ({self.n_states},) or ({self.n_states}, K), "
                              f"found {X.shape}")
         X2 = X[:, None] if single else X
         F = self.features(X2)
-        Z = np.vstack([X2, F]) if self.include_state else F
+        if not self.include_state:
+            Z = F
+        else:
+            Z = np.empty((self.n_states + F.shape[0], X2.shape[1]))
+            Z[:self.n_states] = X2
+            Z[self.n_states:] = F
         return Z[:, 0] if single else Z
 
     def state_matrix(self) -> np.ndarray | None:
@@ -278,10 +295,17 @@ class RBFLift(Lift):
         return self.centers.shape[1]
 
     def squared_distances(self, X: np.ndarray) -> np.ndarray:
-        """r_s between every centre and every column of X, shape (Nc, K)."""
+        """r_s = ||x - c||^2 between every centre and every column of X, shape (Nc, K).
+
+        Expanded as |c|^2 + |x|^2 - 2 c^T x (one matrix product; the rounding of the
+        difference can make it slightly negative, so it is clamped at 0).
+        """
         Xs = (X - self.shift[:, None]) / self.scale[:, None]
-        r2 = self._c2 + np.sum(Xs**2, axis=0)[None, :] - 2.0 * (self._Cs.T @ Xs)
-        return np.maximum(r2, 0.0)
+        r2 = self._Cs.T @ Xs
+        r2 *= -2.0
+        r2 += self._c2
+        r2 += np.einsum("ij,ij->j", Xs, Xs)[None, :]
+        return np.maximum(r2, 0.0, out=r2)
 
     def features(self, X):
         return RBF_TABLE[self.kind](self.squared_distances(X), self.eps, self.k)
@@ -352,7 +376,13 @@ class PolynomialLift(Lift):
 
 class StackedLift(Lift):
     """Several lifts side by side: one copy of the state (if requested), then each lift's
-    features in order. Built by ``lift_a + lift_b``."""
+    features in order. Built by ``lift_a + lift_b``.
+
+    A feature that repeats a state coordinate (with the state included) or an earlier
+    feature would make the Gram matrix G of (2.38) singular; such duplicates are found
+    at construction, by evaluating every feature at fixed probe states, and dropped with
+    a warning that names them.
+    """
 
     def __init__(self, lifts: Sequence[Lift], *, include_state: bool | None = None):
         flat: list[Lift] = []
@@ -367,9 +397,43 @@ class StackedLift(Lift):
         self.n_states = n.pop()
         self.include_state = (any(lift.include_state for lift in flat) if include_state is None
                               else bool(include_state))
+        self.keep: np.ndarray | None = None     # indices of the features kept, None = all
+        self.keep = self._distinct_features()
+
+    def _distinct_features(self) -> np.ndarray | None:
+        P = 2.0 * rng_from(0).standard_normal((self.n_states, 32))   # fixed probe states
+        with np.errstate(all="ignore"):
+            F = self.features(P)
+        seen = {row.tobytes(): f"state x{i + 1}" for i, row in enumerate(P)} if (
+            self.include_state) else {}
+        owner = [(lift, j) for lift in self.lifts for j in range(lift.features(P[:, :1]).shape[0])]
+        keep, dropped = [], []
+        for i, row in enumerate(F):
+            key = row.tobytes()
+            informative = np.all(np.isfinite(row)) and np.any(row != 0)
+            if informative and key in seen:
+                dropped.append(f"feature {owner[i][1]} of {owner[i][0]!r} repeats {seen[key]}")
+                continue
+            if informative:
+                seen[key] = f"feature {owner[i][1]} of {owner[i][0]!r}"
+            keep.append(i)
+        if not dropped:
+            return None
+        more = f"; and {len(dropped) - 3} more" if len(dropped) > 3 else ""
+        warnings.warn(f"StackedLift dropped {len(dropped)} duplicate feature(s), which would "
+                      f"make the Gram matrix singular: {'; '.join(dropped[:3])}{more}",
+                      UserWarning, stacklevel=4)
+        return np.array(keep, dtype=int)
+
+    @property
+    def n_features(self) -> int:
+        if self.keep is not None:
+            return self.keep.size
+        return sum(lift.n_features for lift in self.lifts)
 
     def features(self, X):
-        return np.vstack([lift.features(X) for lift in self.lifts])
+        F = np.vstack([lift.features(X) for lift in self.lifts])
+        return F if self.keep is None else F[self.keep]
 
     def __repr__(self):
         return "StackedLift(" + " + ".join(repr(lift) for lift in self.lifts) + ")"

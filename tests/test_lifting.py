@@ -1,6 +1,8 @@
 """Tests of the dictionaries: Table 2.1 formulas, finiteness at r = 0, centre selection,
 stacking, standardization and argument checks."""
 
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -110,7 +112,7 @@ def test_trig_and_polynomial_and_stacking():
     np.testing.assert_allclose(trig(x), [1, 2, 0.5, np.sin(0.5), np.cos(0.5)])
     poly = ke.PolynomialLift(2, degree=2)
     np.testing.assert_allclose(poly(np.array([2.0, 3.0])), [2, 3, 4, 6, 9])
-    stack = ke.RBFLift(np.zeros((3, 2)), "gauss") + trig
+    stack = ke.RBFLift(np.zeros((3, 2)) + [[0.0, 1.0]], "gauss") + trig   # distinct centres
     z = stack(x)
     assert z.shape == (3 + 2 + 2,)
     np.testing.assert_array_equal(z[:3], x)
@@ -133,3 +135,40 @@ def test_trig_and_polynomial_and_stacking():
 def test_bad_inputs_raise_value_error(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_lift_refuses_nonfinite_states():
+    """Before: NaN went through the lift into the fit or the prediction."""
+    lift = ke.RBFLift(np.zeros((2, 3)), "thin_plate")
+    for bad in (np.array([np.nan, 0.0]), np.array([[0.0, np.inf], [1.0, 2.0]])):
+        with pytest.raises(ValueError, match="`X`.*NaN or infinite"):
+            lift(bad)
+
+
+def test_stacked_lift_drops_a_repeated_state_and_the_fit_is_well_posed():
+    """An RBF lift (with the state) plus monomials of degree 1-2 (x1 and x2 again) made
+    the Gram matrix singular without a word; the copies are dropped with a warning, and
+    the fit equals the one on the same dictionary written without duplicates."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1, 1, size=(2, 400))
+    U = rng.uniform(-1, 1, size=(1, 400))
+    data = ke.Snapshots(X, np.vstack([0.9 * X[0] + 0.1 * U[0], X[0] * X[1]]), U)
+    C = ke.select_centers(X, 6, seed=1)
+    with pytest.warns(UserWarning, match="duplicate.*state x1.*state x2"):
+        doubled = ke.RBFLift(C, "gauss") + ke.PolynomialLift(2, degree=2, include_state=False)
+    clean = ke.RBFLift(C, "gauss") + ke.PolynomialLift(2, degree=2)
+    assert doubled.n_lift == clean.n_lift == 2 + 6 + 3
+    np.testing.assert_array_equal(doubled(X), clean(X))
+    m_doubled, m_clean = ke.edmd(data, doubled), ke.edmd(data, clean)
+    assert m_doubled.info["cond_G"] < 1e8
+    np.testing.assert_allclose(m_doubled.A, m_clean.A, rtol=1e-12, atol=1e-12)
+    with pytest.warns(UserWarning, match="duplicate"):
+        twice = ke.RBFLift(C, "gauss") + ke.RBFLift(C, "gauss")
+    assert twice.n_lift == 2 + 6
+
+
+def test_stacked_lift_without_duplicates_does_not_warn():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        stack = ke.RBFLift(np.zeros((3, 2)) + [[0.0, 1.0]], "gauss") + ke.TrigLift(3, [2])
+    assert stack.keep is None and stack.n_lift == 3 + 2 + 2
