@@ -6,8 +6,8 @@ the MPC units use the same numbers::
 
     data = pendulum_data(seed=0)                       # 20 x 1000 snapshots, (3.3)-(3.4)
     model = pendulum_model(data=data)                  # 100 inverse-quadratic RBFs + state
-    x0s, U = pendulum_test_set(100, n_steps=600, seed=1)
-    err = free_run_errors(model, ke.CartPendulum(), x0s, U)
+    x0s, Us = pendulum_test_set(100, n_steps=600, seed=1)
+    err = free_run_errors(model, ke.CartPendulum(), x0s, Us)
     err.mean_rmse                                      # (4,) average RMSE per state, (3.1)
 
 The thesis leaves the test set open (initial-condition distribution, square-wave period
@@ -25,6 +25,7 @@ from ._validation import ShapeError, as_array, check_int, check_nonnegative, che
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, edmd
 from .lifting import RBF_TABLE, Lift, RBFLift
+from .metrics import rmse, rrmse
 from .signals import sinusoids, square_wave
 from .systems import CartPendulum
 
@@ -88,8 +89,9 @@ def pendulum_model(kind: str = "inverse_quadratic", n_centers: int = 100, eps: f
     eps : float
         Kernel width of the Gauss and inverse (multi)quadric kernels.
     ridge : float
-        Tikhonov term on the normalized Gram matrix (>= 0); the thesis uses none, 1e-8
-        removes spurious eigenvalues (REFERENCES.md s.3).
+        Tikhonov term on the normalized Gram matrix (>= 0); the thesis uses none. A ridge
+        shrinks A toward 0 and so damps spurious eigenvalues outside the unit circle
+        (pulls them inward); :func:`koopedu.edmd` warns if any remain.
     seed : int or numpy.random.Generator
         Seed of the centre draw.
     data : Snapshots, optional
@@ -150,7 +152,8 @@ def pendulum_test_set(n: int = 100, n_steps: int = 600, dt: float = 0.01, seed=1
     Returns
     -------
     x0s : array, shape (4, n)
-    U : array, shape (1, n, n_steps)
+    Us : array, shape (1, n, n_steps)
+        The same square wave for every trajectory (a batch of input sequences).
     """
     n = check_int(n, "n", minimum=1)
     n_steps = check_int(n_steps, "n_steps", minimum=1)
@@ -199,10 +202,11 @@ class FreeRunErrors:
         return int(np.sum(~np.isfinite(self.rrmse)))
 
 
-def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = None, *,
+def free_run_errors(model: KoopmanPredictor, system, x0s, Us, dt: float | None = None, *,
                     X_true=None) -> FreeRunErrors:
     """Free-run a predictor and the true system from the same states under the same
-    inputs, and measure the RMSE (3.1) per state and the rRMSE (3.2) per trajectory.
+    inputs, and measure the RMSE (3.1) per state and the rRMSE (3.2) per trajectory with
+    :func:`koopedu.rmse` and :func:`koopedu.rrmse`.
 
     Parameters
     ----------
@@ -211,17 +215,19 @@ def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = 
     system : ControlSystem
         The true plant, simulated with RK4.
     x0s : array, shape (n, K)
-    U : array, shape (m, K, T)
+    Us : array, shape (m, K, T)
+        One input sequence per trajectory.
     dt : float, optional
         Sampling time, s; defaults to ``model.dt``.
     X_true : array, shape (n, K, T+1), optional
-        The true trajectories ``system.simulate(x0s, U, dt)``, if already computed (to
+        The true trajectories ``system.simulate(x0s, Us, dt)``, if already computed (to
         compare several models on one test set without simulating it again); its first
         column must equal ``x0s``.
 
     Returns
     -------
     FreeRunErrors
+        A trajectory whose prediction left the floating-point range gets inf errors.
     """
     if not isinstance(model, KoopmanPredictor):
         raise ValueError(f"`model` must be a KoopmanPredictor, got {type(model).__name__}")
@@ -229,26 +235,29 @@ def free_run_errors(model: KoopmanPredictor, system, x0s, U, dt: float | None = 
     if dt is None:
         raise ValueError("`dt` is needed: the model has no sampling time")
     x0s = as_array(x0s, "x0s", ndim=2)
-    U = as_array(U, "U", ndim=3)
-    if x0s.shape[0] != model.n_states or U.shape[:2] != (model.n_inputs, x0s.shape[1]):
-        raise ShapeError(f"`x0s` must be ({model.n_states}, K) and `U` ({model.n_inputs}, K, T); "
-                         f"found {x0s.shape} and {U.shape}")
+    Us = as_array(Us, "Us", ndim=3)
+    if x0s.shape[0] != model.n_states or Us.shape[:2] != (model.n_inputs, x0s.shape[1]):
+        raise ShapeError(f"`x0s` must be ({model.n_states}, K) and `Us` ({model.n_inputs}, K, T); "
+                         f"found {x0s.shape} and {Us.shape}")
     if X_true is None:
-        X_true = system.simulate(x0s, U, dt)
+        X_true = system.simulate(x0s, Us, dt)
     else:
         X_true = as_array(X_true, "X_true", ndim=3)
-        want = (x0s.shape[0], x0s.shape[1], U.shape[2] + 1)
+        want = (x0s.shape[0], x0s.shape[1], Us.shape[2] + 1)
         if X_true.shape != want:
             raise ShapeError(f"`X_true` must have shape {want}, found {X_true.shape}")
         if not np.allclose(X_true[:, :, 0], x0s):
             raise ValueError("`X_true[:, :, 0]` must equal `x0s` (the same test set)")
     with np.errstate(over="ignore", invalid="ignore"):
-        X_pred = model.simulate(x0s, U)
-        err2 = (X_pred - X_true) ** 2                          # (n, K, T+1)
-        rmse = np.sqrt(err2.mean(axis=2))                       # (3.1) per state
-        num = err2.sum(axis=(0, 2))
-        den = (X_true**2).sum(axis=(0, 2))
-        rrmse = 100.0 * np.sqrt(num / den)                      # (3.2) per trajectory
-    rmse = np.where(np.isfinite(rmse), rmse, np.inf)
-    rrmse = np.where(np.isfinite(rrmse), rrmse, np.inf)
-    return FreeRunErrors(rmse, rrmse, X_true, X_pred)
+        X_pred = model.simulate(x0s, Us)
+    n, K = x0s.shape
+    rmse_k = np.full((n, K), np.inf)
+    rrmse_k = np.full(K, np.inf)
+    for j in range(K):
+        if np.all(np.isfinite(X_pred[:, j])):                   # else it diverged: inf
+            with np.errstate(over="ignore"):
+                rmse_k[:, j] = rmse(X_pred[:, j], X_true[:, j], per_state=True)   # (3.1)
+                rrmse_k[j] = rrmse(X_pred[:, j], X_true[:, j])                   # (3.2)
+    rmse_k = np.where(np.isfinite(rmse_k), rmse_k, np.inf)
+    rrmse_k = np.where(np.isfinite(rrmse_k), rrmse_k, np.inf)
+    return FreeRunErrors(rmse_k, rrmse_k, X_true, X_pred)

@@ -34,12 +34,17 @@ def rmse(pred, true, *, per_state: bool = False):
     1.0
     """
     pred, true = _pair(pred, true)
-    err2 = (pred - true) ** 2
-    if pred.ndim == 1:
-        return float(np.sqrt(np.mean(err2)))
-    n_samples = int(np.prod(pred.shape[1:]))
-    per = err2.reshape(pred.shape[0], -1).sum(axis=1) / n_samples
-    return np.sqrt(per) if per_state else float(np.sqrt(per.sum()))
+    one_d = pred.ndim == 1
+    err = (pred - true).reshape(1 if one_d else pred.shape[0], -1)   # (n, N samples)
+    n_samples = err.shape[1]
+    # divide by the largest |error| first so that tiny or huge errors neither underflow nor
+    # overflow when squared: rmse = s sqrt(sum((e / s)^2) / N), as rrmse does
+    if per_state and not one_d:
+        s = np.max(np.abs(err), axis=1)
+        s = np.where(s > 0, s, 1.0)
+        return s * np.sqrt(np.sum((err / s[:, None]) ** 2, axis=1) / n_samples)
+    s = float(np.max(np.abs(err))) or 1.0
+    return float(s * np.sqrt(np.sum((err / s) ** 2) / n_samples))
 
 
 def rrmse(pred, true, *, per_state: bool = False):

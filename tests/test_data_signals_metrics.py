@@ -90,3 +90,17 @@ def test_metric_errors():
         ke.rmse(np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="zero"):
         ke.rrmse(np.ones(3), np.zeros(3))
+
+
+def test_metrics_neither_underflow_nor_overflow():
+    """RMSE (3.1) is scale-equivariant: rmse(s a, s b) = s rmse(a, b), also where the
+    squares of the errors underflow (s = 1e-200) or overflow (s = 1e200). Before: the
+    RMSE squared the errors directly and returned 0 or inf."""
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(3, 50)), rng.normal(size=(3, 50))
+    for s in (1e-200, 1e200):
+        assert ke.rmse(s * a, s * b) == pytest.approx(s * ke.rmse(a, b), rel=1e-13)
+        np.testing.assert_allclose(ke.rmse(s * a, s * b, per_state=True),
+                                   s * ke.rmse(a, b, per_state=True), rtol=1e-13)
+        assert ke.rrmse(s * a, s * b) == pytest.approx(ke.rrmse(a, b), rel=1e-13)
+    assert ke.rmse(np.zeros((2, 4)), np.zeros((2, 4)), per_state=True).tolist() == [0.0, 0.0]

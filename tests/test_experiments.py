@@ -184,8 +184,27 @@ def test_free_run_errors_divergence_and_bad_input():
         kx.free_run_errors(no_dt, sys, x0s, U)
 
 
-def test_ridge_removes_spurious_eigenvalues_on_printed_data():
-    """REFERENCES.md s.3: unregularized fits on the printed-parameter data can put
+def test_free_run_errors_use_the_metrics_on_tiny_states():
+    """A test set scaled by 1e-170 (squares underflow): the errors are those of
+    koopedu.rmse and koopedu.rrmse, scaled. Before: free_run_errors squared the states
+    itself and reported rRMSE = inf and RMSE = 0."""
+    sys = _linear_system()
+    exact = _exact_linear_model(sys)
+    wrong = ke.KoopmanPredictor(0.98 * exact.A, exact.B, exact.C, exact.lift, dt=exact.dt)
+    rng = np.random.default_rng(2)
+    x0s = rng.normal(size=(2, 4))
+    Us = np.zeros((1, 4, 60))
+    ref = kx.free_run_errors(wrong, sys, x0s, Us)
+    tiny = kx.free_run_errors(wrong, sys, 1e-170 * x0s, Us)
+    assert tiny.n_diverged == 0
+    np.testing.assert_allclose(tiny.rrmse, ref.rrmse, rtol=1e-10)
+    np.testing.assert_allclose(tiny.rmse, 1e-170 * ref.rmse, rtol=1e-10)
+    for j in range(4):
+        assert tiny.rrmse[j] == ke.rrmse(tiny.X_pred[:, j], tiny.X_true[:, j])
+
+
+def test_ridge_damps_spurious_eigenvalues_on_printed_data():
+    """Unregularized fits on the printed-parameter data (Table 3.1 as printed) can put
     eigenvalues outside the unit circle; ridge 1e-8 brings the spectral radius to 1."""
     printed = ke.CartPendulum.thesis_printed(printed_parameters=True)
     data = kx.pendulum_data(seed=0, system=printed)
