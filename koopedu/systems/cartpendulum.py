@@ -1,5 +1,5 @@
 """The inverted pendulum on a cart (thesis 2.8), with the physical parameters and the
-corrected equations of motion (REFERENCES.md s.1).
+equations of motion solved again from the thesis's force balances (2.47) and (2.49).
 
 State x = [x, x_dot, theta, theta_dot] (2.53): cart position (m), cart velocity (m/s),
 pendulum angle (rad, 0 upright, pi hanging), angular velocity (rad/s). Input u: motor
@@ -13,8 +13,18 @@ and (2.49) for the accelerations gives
                    - m l theta_dot^2 sin(theta) cos(theta) ) / (l D)
 
 The thesis's printed (2.50) has the opposite sign on m l theta_dot^2 sin(theta), and its
-printed (2.51) drops the G u cos(theta) term; :meth:`CartPendulum.thesis_printed` builds
-that variant (and, optionally, the shuffled Table 3.1 labels) for the errata discussion.
+printed (2.51) drops the G u cos(theta) term. The corrected equations agree with the
+Euler-Lagrange equations of a cart with a point-mass bob at (x + l sin(theta),
+l cos(theta)), derived symbolically in the test suite, and conserve the energy
+:meth:`CartPendulum.energy` when mu = 0 and u = 0. :meth:`CartPendulum.thesis_printed`
+builds the printed variant (and, optionally, the shuffled Table 3.1 labels) for the
+errata discussion.
+
+The parameter values are those of Table 3.1 with its labels put back on the right
+quantities (cart mass M = 1.12 kg, bob mass m = 0.0905 kg, length l = 0.365 m, gain
+G = 7.5 N/V, friction mu = 6.65 kg/s), the assignment under which the cart reaches the
+speeds of the thesis's tracking figures; printed as labelled, the cart's terminal speed
+at |u| = 1 would be G/mu = 0.05 m/s.
 """
 
 from __future__ import annotations
@@ -32,7 +42,8 @@ __all__ = ["PendulumParams", "CartPendulum"]
 
 @dataclass(frozen=True)
 class PendulumParams:
-    """Physical parameters of the cart-pendulum (REFERENCES.md s.1, SI units).
+    """Physical parameters of the cart-pendulum (thesis Table 3.1 with its labels
+    reassigned, see the module docstring; SI units).
 
     Attributes
     ----------
@@ -76,7 +87,7 @@ class CartPendulum(ControlSystem):
     Parameters
     ----------
     params : PendulumParams, optional
-        Defaults to the physical values of REFERENCES.md s.1.
+        Defaults to ``PendulumParams()``, Table 3.1's values on the right labels.
     equations : {"corrected", "thesis"}
         ``"corrected"`` solves (2.47) and (2.49) exactly; ``"thesis"`` uses (2.50)-(2.51)
         as printed, with their two errors. Use :meth:`thesis_printed`.

@@ -3,7 +3,8 @@
     x1' = 2 x2
     x2' = -0.8 x1 + 2 x2 - 10 x1^2 x2 - u
 
-(REFERENCES.md s.2; the form used in the authors' code.)
+This is the form of Korda and Mezic's published code (their Van der Pol example:
+sampling time 0.01 s, inputs uniform on [-1, 1]).
 """
 
 from __future__ import annotations
