@@ -168,12 +168,28 @@ def _check_spectrum(A: np.ndarray, ridge: float, tol: float) -> None:
             SpectralWarning, stacklevel=3)
 
 
+def _whole_trajectories(data: Snapshots) -> np.ndarray | None:
+    """The states (n, n_traj, n_steps + 1) if ``data`` are whole trajectories, as
+    :func:`koopedu.collect` builds them (within a trajectory, Y[:, j] = X[:, j + 1]),
+    else None."""
+    n_traj, n_steps = data.n_traj, data.n_steps
+    if n_traj is None or n_steps is None or n_traj * n_steps != data.n_samples:
+        return None
+    Xt = data.X.reshape(data.n_states, n_traj, n_steps)
+    Yt = data.Y.reshape(data.n_states, n_traj, n_steps)
+    if not np.array_equal(Xt[:, :, 1:], Yt[:, :, :-1]):
+        return None
+    return data.trajectories()
+
+
 def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarray]:
     """The matrices of the normal equations (2.38), G = W W^T / K and V = Z+ W^T / K.
 
-    W = [psi(X); U] and Z+ = psi(Y) are lifted :data:`BLOCK_COLUMNS` columns at a time and
-    their products summed, so memory stays O(N^2) whatever K is; the result equals the
-    products of the full matrices up to rounding.
+    W = [psi(X); U] and Z+ = psi(Y) are lifted about :data:`BLOCK_COLUMNS` columns at a
+    time and their products summed, so memory stays O(N^2) whatever K is; the result
+    equals the products of the full matrices up to rounding. When the snapshots are
+    whole trajectories (as :func:`koopedu.collect` makes them), a successor is the next
+    state of the same trajectory, so each state is lifted once, not twice.
 
     Parameters
     ----------
@@ -187,18 +203,34 @@ def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarra
     G : array, shape (N + m, N + m)
     V : array, shape (N, N + m)
     """
-    X, Y, U = data.X, data.Y, data.U
     N, m, K = lift.n_lift, data.n_inputs, data.n_samples
     G = np.zeros((N + m, N + m))
     V = np.zeros((N, N + m))
-    W = np.empty((N + m, min(K, BLOCK_COLUMNS)))
-    for start in range(0, K, BLOCK_COLUMNS):
-        stop = min(start + BLOCK_COLUMNS, K)
-        Wb = W[:, :stop - start]
-        Wb[:N] = lift(X[:, start:stop])
-        Wb[N:] = U[:, start:stop]
-        G += Wb @ Wb.T
-        V += lift(Y[:, start:stop]) @ Wb.T
+    S = _whole_trajectories(data)
+    if S is not None:                      # blocks of whole trajectories, states lifted once
+        n, n_traj, T1 = S.shape
+        per = max(1, BLOCK_COLUMNS // T1)
+        Ut = data.U.reshape(m, n_traj, T1 - 1)
+        W3 = np.empty((N + m, min(per, n_traj), T1 - 1))
+        for k0 in range(0, n_traj, per):
+            k1 = min(k0 + per, n_traj)
+            Zs = lift(S[:, k0:k1].reshape(n, -1)).reshape(N, k1 - k0, T1)
+            Wb = W3[:, :k1 - k0]
+            Wb[:N] = Zs[:, :, :-1]         # z_j
+            Wb[N:] = Ut[:, k0:k1]          # u_j
+            Wb = Wb.reshape(N + m, -1)
+            G += Wb @ Wb.T
+            V += Zs[:, :, 1:].reshape(N, -1) @ Wb.T   # z_{j+1} w_j^T
+    else:
+        X, Y, U = data.X, data.Y, data.U
+        W = np.empty((N + m, min(K, BLOCK_COLUMNS)))
+        for start in range(0, K, BLOCK_COLUMNS):
+            stop = min(start + BLOCK_COLUMNS, K)
+            Wb = W[:, :stop - start]
+            Wb[:N] = lift(X[:, start:stop])
+            Wb[N:] = U[:, start:stop]
+            G += Wb @ Wb.T
+            V += lift(Y[:, start:stop]) @ Wb.T
     G /= K
     V /= K
     return G, V

@@ -226,7 +226,7 @@ def plain_normal_equations(data, lift, ridge):
 
 def test_blocked_fit_agrees_with_the_plain_normal_equations():
     """Korda and Mezic's Van der Pol recipe at a small size, over several blocks of
-    columns (K = 10000 > BLOCK_COLUMNS, with a ragged last block)."""
+    columns (K = 10000 > 2 BLOCK_COLUMNS, with a ragged last block)."""
     from koopedu.edmd import BLOCK_COLUMNS, normal_equations
 
     rng = np.random.default_rng(4)
@@ -236,10 +236,16 @@ def test_blocked_fit_agrees_with_the_plain_normal_equations():
     assert data.n_samples > 2 * BLOCK_COLUMNS and data.n_samples % BLOCK_COLUMNS
     lift = ke.RBFLift(ke.select_centers(data.X, 20, method="uniform",
                                         bounds=[[-1, 1], [-1, 1]], seed=rng), "thin_plate")
-    G, V = normal_equations(data, lift)
     W = np.vstack([lift(data.X), data.U])
-    np.testing.assert_allclose(G, W @ W.T / data.n_samples, rtol=1e-12, atol=1e-14)
-    np.testing.assert_allclose(V, lift(data.Y) @ W.T / data.n_samples, rtol=1e-12, atol=1e-14)
+    # whole trajectories (each state lifted once), loose columns, and trajectory labels
+    # whose successors do not match (so the states may not be shared)
+    Y_moved = data.Y.copy()
+    Y_moved[:, 5] += 0.1
+    for d in (data, ke.Snapshots(data.X, data.Y, data.U),
+              ke.Snapshots(data.X, Y_moved, data.U, n_traj=100, n_steps=100)):
+        G, V = normal_equations(d, lift)
+        np.testing.assert_allclose(G, W @ W.T / d.n_samples, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(V, lift(d.Y) @ W.T / d.n_samples, rtol=1e-12, atol=1e-14)
     model = ke.edmd(data, lift, ridge=1e-10)
     AB = plain_normal_equations(data, lift, 1e-10)
     M = np.hstack([model.A, model.B])
