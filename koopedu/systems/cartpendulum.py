@@ -22,9 +22,9 @@ errata discussion.
 
 The parameter values are those of Table 3.1 with its labels put back on the right
 quantities (cart mass M = 1.12 kg, bob mass m = 0.0905 kg, length l = 0.365 m, gain
-G = 7.5 N/V, friction mu = 6.65 kg/s), the assignment under which the cart reaches the
-speeds of the thesis's tracking figures; printed as labelled, the cart's terminal speed
-at |u| = 1 would be G/mu = 0.05 m/s.
+G = 7.5 N/V, friction mu = 6.65 kg/s). Printed as labelled, the cart's terminal speed at
+|u| = 1 would be G/mu = 0.05 m/s, far too slow for the cart motions of the thesis's
+tracking figures; with the values above it is G/mu = 1.13 m/s.
 """
 
 from __future__ import annotations
