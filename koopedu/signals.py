@@ -7,6 +7,8 @@ Every random draw takes a seed or a ``numpy.random.Generator``.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ._random import rng_from
@@ -92,16 +94,33 @@ def square_wave(n_steps: int, dt: float, *, period: float, amplitude: float = 1.
     return (offset + amplitude * np.where(frac < 0.5, 1.0, -1.0))[None, :]
 
 
-def random_uniform(n_traj: int, n_steps: int, *, low=-1.0, high=1.0, n_inputs: int = 1,
-                   seed=None) -> np.ndarray:
-    """Inputs drawn uniformly on [low, high], redrawn every step (Korda and Mezic's data).
+def random_uniform(n_traj: int, n_steps: int, *, u_min=-1.0, u_max=1.0, n_inputs: int = 1,
+                   seed=None, low=None, high=None) -> np.ndarray:
+    """Inputs drawn uniformly on [u_min, u_max], redrawn every step (Korda and Mezic's data).
+
+    Parameters
+    ----------
+    n_traj, n_steps : int
+        K trajectories of T steps.
+    u_min, u_max : float
+        Bounds of every input channel.
+    n_inputs : int
+        m.
+    seed : int or numpy.random.Generator, optional
+    low, high : float, optional
+        Deprecated names of ``u_min`` and ``u_max`` (``DeprecationWarning``).
 
     Returns
     -------
     Us : array, shape (m, K, T)
     """
+    if low is not None or high is not None:
+        warnings.warn("random_uniform(low=..., high=...) is deprecated; use u_min=..., u_max=...",
+                      DeprecationWarning, stacklevel=2)
+        u_min = u_min if low is None else low
+        u_max = u_max if high is None else high
     m, K, T = _batch_shape(n_inputs, n_traj, n_steps)
-    lo, hi = _interval((low, high), "low, high")
+    lo, hi = _interval((u_min, u_max), "u_min, u_max")
     return rng_from(seed).uniform(lo, hi, size=(m, K, T))
 
 

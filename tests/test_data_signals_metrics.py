@@ -32,8 +32,13 @@ def test_square_wave_step_sine_prbs_random():
     assert np.max(np.abs(sn)) <= 0.2 and sn.shape == (1, 500)
     p = ke.signals.prbs(3, 95, hold=10, seed=0)
     assert p.shape == (1, 3, 95) and np.all(p[:, :, :10] == p[:, :, :1])
-    r = ke.signals.random_uniform(4, 7, low=-2, high=2, n_inputs=2, seed=0)
-    assert r.shape == (2, 4, 7) and np.all(np.abs(r) <= 2)
+    r = ke.signals.random_uniform(4, 7, u_min=-2, u_max=2, n_inputs=2, seed=0)
+    assert r.shape == (2, 4, 7) and np.all(np.abs(r) <= 2) and np.max(np.abs(r)) > 1
+    with pytest.warns(DeprecationWarning, match="u_min"):
+        old = ke.signals.random_uniform(4, 7, low=-2, high=2, n_inputs=2, seed=0)
+    np.testing.assert_array_equal(old, r)
+    with pytest.raises(ValueError, match="u_min"):
+        ke.signals.random_uniform(4, 7, u_min=1, u_max=0)
 
 
 def test_collect_arranges_trajectories_as_2_30():
