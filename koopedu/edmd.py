@@ -11,7 +11,8 @@ inputs stacked, (N + m) x K) and the successors Z+ = psi(Y), the normal equation
     G = (1/K) W W^T,    V = (1/K) Z+ W^T,    [A B] G = V
 
 have matrices whose size does not depend on the number of samples K, so :func:`edmd`
-accumulates G and V over blocks of columns and never holds the whole lifted data.
+accumulates G and V over blocks of columns and does not hold the whole lifted data
+(except to fit C by (2.36) when the lift does not contain the state).
 An optional ridge adds ``ridge * I`` to G (Tikhonov regularization). A ridge shrinks
 the fitted operator toward 0, so it damps the spurious eigenvalues outside the unit
 circle that unregularized EDMD can produce, pulling them inward; it does not remove
@@ -35,9 +36,7 @@ __all__ = ["SpectralWarning", "KoopmanPredictor", "normal_equations", "edmd",
            "local_linearization"]
 
 BLOCK_COLUMNS = 4096
-"""Columns lifted at a time by :func:`normal_equations` (a block of 100 features is 3 MB)."""
-
-
+"""Columns lifted at a time by :func:`normal_equations` (100 features: 3.3 MB a block)."""
 class SpectralWarning(UserWarning):
     """The fitted A has eigenvalues well outside the unit circle."""
 
@@ -186,7 +185,7 @@ def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarra
     """The matrices of the normal equations (2.38), G = W W^T / K and V = Z+ W^T / K.
 
     W = [psi(X); U] and Z+ = psi(Y) are lifted about :data:`BLOCK_COLUMNS` columns at a
-    time and their products summed, so memory stays O(N^2) whatever K is; the result
+    time and their products summed, so memory is O(N^2 + N BLOCK_COLUMNS) whatever K is; the result
     equals the products of the full matrices up to rounding. When the snapshots are
     whole trajectories (as :func:`koopedu.collect` makes them), a successor is the next
     state of the same trajectory, so each state is lifted once, not twice.
