@@ -185,8 +185,8 @@ def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarra
     """The matrices of the normal equations (2.38), G = W W^T / K and V = Z+ W^T / K.
 
     W = [psi(X); U] and Z+ = psi(Y) are lifted about :data:`BLOCK_COLUMNS` columns at a
-    time and their products summed, so memory is O(N^2 + N BLOCK_COLUMNS) whatever K is; the result
-    equals the products of the full matrices up to rounding. When the snapshots are
+    time and their products summed, so memory is O(N^2 + N BLOCK_COLUMNS) whatever K is;
+    the result equals the products of the full matrices up to rounding. When the snapshots are
     whole trajectories (as :func:`koopedu.collect` makes them), a successor is the next
     state of the same trajectory, so each state is lifted once, not twice.
 
