@@ -76,18 +76,15 @@ class KoopmanPredictor:
             raise ShapeError(f"`B` must have shape ({N}, m), found {self.B.shape}")
         if self.C.shape[1] != N:
             raise ShapeError(f"`C` must have shape (n, {N}), found {self.C.shape}")
-        n = self.C.shape[0]
         if isinstance(self.lift, Lift):
-            n_in, n_out = self.lift.n_states, self.lift.n_lift
+            n_out = self.lift.n_lift
         elif callable(self.lift):
-            n_in, n_out = n, int(np.shape(self.lift(np.zeros(n)))[0])
+            n_out = int(np.shape(self.lift(np.zeros(self.C.shape[0])))[0])
         else:
             raise ValueError(f"`lift` must be a koopedu Lift, got {type(self.lift).__name__}")
         if n_out != N:
             raise ShapeError(f"`lift` gives {n_out} lifted states but `A` is {N} x {N}: the "
                              "lift must be the one A was fitted on")
-        if n_in != n:
-            raise ShapeError(f"`lift` acts on {n_in} states but `C` has {n} rows (one per state)")
 
     @property
     def n_lift(self) -> int:

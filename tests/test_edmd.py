@@ -193,8 +193,9 @@ def test_predictor_refuses_a_lift_of_the_wrong_size():
     """Before: accepted, and failed later inside simulate."""
     with pytest.raises(ValueError, match="lift.*3 x 3"):
         ke.KoopmanPredictor(np.eye(3), np.zeros((3, 1)), np.eye(2, 3), ke.IdentityLift(2))
-    with pytest.raises(ValueError, match="lift"):
-        ke.KoopmanPredictor(np.eye(4), np.zeros((4, 1)), np.eye(2, 4), ke.IdentityLift(3))
+    with pytest.raises(ValueError, match="lift.*5 lifted states.*4 x 4"):
+        ke.KoopmanPredictor(np.eye(4), np.zeros((4, 1)), np.eye(2, 4),
+                            ke.RBFLift(np.zeros((2, 3)), "gauss"))
     ok = ke.KoopmanPredictor(np.eye(3), np.zeros((3, 1)), np.eye(2, 3),
                              ke.IdentityLift(2, constant=True))
     assert ok.simulate(np.ones(2), np.zeros((1, 2))).shape == (2, 3)
