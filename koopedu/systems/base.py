@@ -237,7 +237,9 @@ class ControlSystem(System):
         functions of :mod:`koopedu.systems.ops` (``ops.sin``, ``ops.vstack``, ...) and the
         same function also gives the CasADi form used by nonlinear MPC and by
         :meth:`linearize`. A plain-numpy ``f`` works for simulation; its Jacobians are then
-        taken by central differences and :meth:`casadi_f` raises.
+        taken by central differences and :meth:`casadi_f` raises. ``f`` is called once at
+        construction, on one state (n,) and on two states (n, 2), and a result that is not
+        one row per state raises a ``ValueError``.
     n_states, n_inputs : int
         Dimensions n and m.
     state_names, input_names : sequence of str, optional
