@@ -299,8 +299,7 @@ class ControlSystem(System):
         u : array, shape (m,) or (m, K)
         """
         x, u = self._check_xu(x, u)
-        dt = check_positive(dt, "dt")
-        return np.asarray(rk4_step(self._rhs, x, u, dt), dtype=float).reshape(x.shape)
+        return self._advance(x, u, check_positive(dt, "dt"))
 
     def simulate(self, x0, U, dt: float) -> np.ndarray:
         """Simulate from ``x0`` under the input sequence ``U`` (zero-order hold, RK4).
