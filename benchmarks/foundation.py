@@ -123,10 +123,18 @@ def main() -> str:
                  f"quality): normal equations with ridge 1e-8 {res_ne:.2e}, pseudoinverse "
                  f"{res_pinv:.2e}; cond(G) = {model.info['cond_G']:.1e}.")
     lines.append("")
+    # Rounding differences in G (other summation order) are amplified by up to cond(G) in
+    # [A B]: the stated tolerance is cond(G) x 1e-15.
+    tol = max(1e-12, 1e-15 * vdp["cond"])
+    same = max(vdp["dA"], vdp["dB"], vdp["dC"]) <= tol
+    same_err = abs(vdp["err_new"] - vdp["err_old"]) <= 0.01
     lines.append(f"Van der Pol fit (Korda and Mezic 2018), edmd vs the plain normal equations: "
                  f"max relative difference A {vdp['dA']:.1e}, B {vdp['dB']:.1e}, C {vdp['dC']:.1e} "
-                 f"(cond(G) = {vdp['cond']:.1e}); mean rRMSE of the 3 s free run from 100 "
-                 f"held-out states: edmd {vdp['err_new']:.3f} %, baseline {vdp['err_old']:.3f} %.")
+                 f"(tolerance cond(G) x 1e-15 = {tol:.1e}, cond(G) = {vdp['cond']:.1e}): "
+                 f"{'within' if same else 'OUTSIDE'} tolerance; mean rRMSE of the 3 s free run "
+                 f"from 100 held-out states: edmd {vdp['err_new']:.3f} %, baseline "
+                 f"{vdp['err_old']:.3f} % ({'the same' if same_err else 'DIFFERENT'} to 0.01 "
+                 "percentage points).")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     threads = os.environ.get("OPENBLAS_NUM_THREADS", "unset")
     lines.append("")
