@@ -35,8 +35,9 @@ def _xlogx_half(r2: np.ndarray, power: float) -> np.ndarray:
     r_s = 0 (power > 0).
 
     The logarithm is taken of max(r_s, tiny), tiny the smallest normal float, so that
-    r_s = 0 gives 0 * log(tiny) = 0 with no masked evaluation (the only other values
-    affected are subnormal r_s < 2.3e-308, whose exact result is below 1e-305 in size).
+    r_s = 0 gives 0 * log(tiny) = 0 with no masked evaluation. Only subnormal r_s
+    (< 2.3e-308) see a different logarithm; for the thin plate their values are below
+    1e-305 in size either way.
     """
     out = np.maximum(r2, np.finfo(float).tiny)
     np.log(out, out=out)
