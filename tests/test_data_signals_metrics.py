@@ -32,8 +32,13 @@ def test_square_wave_step_sine_prbs_random():
     assert np.max(np.abs(sn)) <= 0.2 and sn.shape == (1, 500)
     p = ke.signals.prbs(3, 95, hold=10, seed=0)
     assert p.shape == (1, 3, 95) and np.all(p[:, :, :10] == p[:, :, :1])
-    r = ke.signals.random_uniform(4, 7, low=-2, high=2, n_inputs=2, seed=0)
-    assert r.shape == (2, 4, 7) and np.all(np.abs(r) <= 2)
+    r = ke.signals.random_uniform(4, 7, u_min=-2, u_max=2, n_inputs=2, seed=0)
+    assert r.shape == (2, 4, 7) and np.all(np.abs(r) <= 2) and np.max(np.abs(r)) > 1
+    with pytest.warns(DeprecationWarning, match="u_min"):
+        old = ke.signals.random_uniform(4, 7, low=-2, high=2, n_inputs=2, seed=0)
+    np.testing.assert_array_equal(old, r)
+    with pytest.raises(ValueError, match="u_min"):
+        ke.signals.random_uniform(4, 7, u_min=1, u_max=0)
 
 
 def test_collect_arranges_trajectories_as_2_30():
@@ -90,3 +95,17 @@ def test_metric_errors():
         ke.rmse(np.zeros(3), np.zeros(4))
     with pytest.raises(ValueError, match="zero"):
         ke.rrmse(np.ones(3), np.zeros(3))
+
+
+def test_metrics_neither_underflow_nor_overflow():
+    """RMSE (3.1) is scale-equivariant: rmse(s a, s b) = s rmse(a, b), also where the
+    squares of the errors underflow (s = 1e-200) or overflow (s = 1e200). Before: the
+    RMSE squared the errors directly and returned 0 or inf."""
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(3, 50)), rng.normal(size=(3, 50))
+    for s in (1e-200, 1e200):
+        assert ke.rmse(s * a, s * b) == pytest.approx(s * ke.rmse(a, b), rel=1e-13)
+        np.testing.assert_allclose(ke.rmse(s * a, s * b, per_state=True),
+                                   s * ke.rmse(a, b, per_state=True), rtol=1e-13)
+        assert ke.rrmse(s * a, s * b) == pytest.approx(ke.rrmse(a, b), rel=1e-13)
+    assert ke.rmse(np.zeros((2, 4)), np.zeros((2, 4)), per_state=True).tolist() == [0.0, 0.0]
