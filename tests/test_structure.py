@@ -259,11 +259,12 @@ def public_functions(module):
 def test_no_public_function_swallows_unknown_keywords(module_name):
     """A misspelt option must raise ``TypeError``, not vanish into ``**kwargs``. Only
     :func:`koopedu.checks.fallback` takes ``**probe_kwargs``, and it checks them against the
-    reference's signature."""
+    reference's signature (and :func:`koopedu.checks.from_notebook`, which hands them to
+    ``fallback``)."""
     module = importlib.import_module(module_name)
     for qualname, fn in public_functions(module):
         kinds = [p.kind for p in inspect.signature(fn).parameters.values()]
-        if qualname.endswith(".fallback"):
+        if qualname.endswith((".fallback", ".from_notebook")):
             continue
         assert inspect.Parameter.VAR_KEYWORD not in kinds, f"{qualname} takes **kwargs"
 
