@@ -7,6 +7,8 @@ player); states are rows and time is columns, as everywhere in koopedu.
 
 from __future__ import annotations
 
+import re
+
 import matplotlib.pyplot as plt
 import numpy as np
 
@@ -32,7 +34,9 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
     html : bool
         True (default): return ``IPython.display.HTML`` with the JavaScript player
         (``FuncAnimation.to_jshtml()``), and close the figure so no static copy is shown.
-        False: return the ``FuncAnimation`` itself.
+        The player's image already holds the first frame in its HTML, so it is visible
+        before (and without) its script running, as in JupyterLab's windowed notebooks
+        and in the rendered course book. False: return the ``FuncAnimation`` itself.
     """
     from matplotlib.animation import FuncAnimation
 
@@ -74,9 +78,23 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
         return anim
     from IPython.display import HTML
 
-    out = HTML(anim.to_jshtml(default_mode="once"))
+    out = HTML(_with_first_frame(anim.to_jshtml(default_mode="once")))
     plt.close(fig)
     return out
+
+
+def _with_first_frame(html: str) -> str:
+    """Put frame 0 of a ``to_jshtml`` player into its ``<img>`` tag as ``src``.
+
+    matplotlib's player sets the image only from JavaScript, after a timeout; where the
+    output is inserted before its script runs (JupyterLab 4 renders notebooks in
+    windows) the picture stays 0 px high until Play is clicked.
+    """
+    first = re.search(r'frames\[0\] = "(data:image/[a-z+]+;base64,[^"]*)"', html)
+    if first is None:
+        return html
+    return re.sub(r'<img id="(_anim_img\w+)">', lambda m: f'<img id="{m.group(1)}" '
+                  f'src="{first.group(1)}" alt="first frame of the animation">', html, count=1)
 
 
 def plot_states(X, dt: float, *, names=None, preds=None, title=None, t_label="time [s]"):
