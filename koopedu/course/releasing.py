@@ -10,7 +10,9 @@ rule; :func:`release` does it for a folder, writing only what changed, or with
 from __future__ import annotations
 
 import copy
+import json
 import os
+import platform
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,7 +36,16 @@ from .markers import (
     trivial_line,
 )
 
-__all__ = ["ReleaseReport", "release_notebook", "release", "notebook_text"]
+__all__ = ["ReleaseReport", "release_notebook", "release", "notebook_text",
+           "LAB_KERNELSPEC", "LAB_LANGUAGE_INFO"]
+
+# What JupyterLab 4 writes once an ipykernel kernel has started (its kernel_info reply).
+# A student notebook with less is marked modified the moment it is opened.
+LAB_KERNELSPEC = {"display_name": "Python 3 (ipykernel)", "language": "python",
+                  "name": "python3"}
+LAB_LANGUAGE_INFO = {"codemirror_mode": {"name": "ipython", "version": 3},
+                     "file_extension": ".py", "mimetype": "text/x-python", "name": "python",
+                     "nbconvert_exporter": "python", "pygments_lexer": "ipython3"}
 
 
 # --------------------------------------------------------------------------- one notebook
@@ -173,7 +184,9 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
     -------
     nbformat.NotebookNode
         Solutions replaced by stubs, hidden tests removed, outputs and execution counts
-        cleared, check cells locked, everything else (including nbgrader metadata) kept.
+        cleared, check cells locked, notebook metadata as JupyterLab writes it
+        (``LAB_KERNELSPEC``, ``LAB_LANGUAGE_INFO`` and the Python version), everything
+        else (including nbgrader metadata) kept.
 
     Raises
     ------
@@ -202,6 +215,7 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
         cell.metadata.pop("scrolled", None)
         _lock(cell)
     student.metadata.pop("widgets", None)             # saved widget state
+    _lab_metadata(student)
     problems.extend(_metadata_problems(nb, name))
     problems.extend(_leaks(student, results, name))
     for i, cell in enumerate(student.cells):          # belt and braces
@@ -213,6 +227,31 @@ def release_notebook(nb: nbformat.NotebookNode, *, name: str = "<notebook>"
     if problems:
         raise ReleaseError(problems)
     return student
+
+
+def _lab_metadata(nb) -> None:
+    """Notebook metadata as JupyterLab writes it (kernelspec, full language_info).
+
+    The Python ``version`` is the master's, else the releasing interpreter's; JupyterLab
+    replaces it with the learner's kernel's (so only a learner on another Python sees
+    the notebook marked modified on opening).
+    """
+    info = nb.metadata.get("language_info", {})
+    version = info.get("version") or platform.python_version()
+    kernel = nb.metadata.get("kernelspec", {})
+    if kernel.get("name", "python3") == "python3":
+        nb.metadata["kernelspec"] = dict(LAB_KERNELSPEC)
+    nb.metadata["language_info"] = {**LAB_LANGUAGE_INFO, "version": version}
+
+
+def _without_python_version(text: str) -> str:
+    """A notebook's text with its ``language_info.version`` removed (for drift checks)."""
+    try:
+        nb = json.loads(text)
+        nb.get("metadata", {}).get("language_info", {}).pop("version", None)
+    except (ValueError, AttributeError):
+        return text
+    return json.dumps(nb, sort_keys=True)
 
 
 def _metadata_problems(nb, name: str) -> list[Problem]:
@@ -342,7 +381,9 @@ def release(source: str | os.PathLike = "solutions", dest: str | os.PathLike = "
         Folder of student notebooks (created if needed).
     check : bool
         Write nothing; report whether ``dest`` equals the release of ``source``
-        (``report.drift``).
+        (``report.drift``). Here and when deciding what to write, a student notebook
+        that differs only in ``language_info.version`` (released on another Python)
+        counts as unchanged.
 
     Returns
     -------
@@ -379,7 +420,8 @@ def release(source: str | os.PathLike = "solutions", dest: str | os.PathLike = "
         report.notebooks.append(target)
         if not target.exists():
             report.missing.append(target)
-        elif target.read_text(encoding="utf-8") != text:
+        elif (_without_python_version(target.read_text(encoding="utf-8"))
+              != _without_python_version(text)):
             report.changed.append(target)
     if dst.is_dir():
         report.extra = sorted(p for p in dst.glob(MASTER_PATTERN) if p not in texts)
