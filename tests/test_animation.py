@@ -39,3 +39,12 @@ def test_player_output_is_small():
     html = _html()
     assert len(html.encode()) < 1_000_000
     assert html.count("frames[") >= 25
+
+
+def test_player_loads_nothing_from_the_network():
+    """Offline classrooms: no stylesheet or script from a CDN (matplotlib links Font
+    Awesome from one for its buttons); the buttons are plain text symbols instead."""
+    html = _html()
+    assert re.search(r"(href|src)=\"(https?:)?//", html) is None
+    assert "fa fa-" not in html
+    assert html.count("<button") == 9

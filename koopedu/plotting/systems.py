@@ -36,7 +36,8 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
         (``FuncAnimation.to_jshtml()``), and close the figure so no static copy is shown.
         The player's image already holds the first frame in its HTML, so it is visible
         before (and without) its script running, as in JupyterLab's windowed notebooks
-        and in the rendered course book. False: return the ``FuncAnimation`` itself.
+        and in the rendered course book; it loads nothing from the network (the
+        buttons are text symbols, not matplotlib's CDN icon font). False: return the ``FuncAnimation`` itself.
     """
     from matplotlib.animation import FuncAnimation
 
@@ -78,9 +79,25 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
         return anim
     from IPython.display import HTML
 
-    out = HTML(_with_first_frame(anim.to_jshtml(default_mode="once")))
+    out = HTML(_offline(_with_first_frame(anim.to_jshtml(default_mode="once"))))
     plt.close(fig)
     return out
+
+
+# matplotlib's buttons are Font Awesome icons from a CDN stylesheet; offline classrooms get
+# plain text symbols instead (the buttons keep their titles and aria-labels).
+_ICONS = {"fa fa-play fa-flip-horizontal": "&#9664;", "fa fa-minus": "&minus;",
+          "fa fa-fast-backward": "&#9198;", "fa fa-step-backward": "&#9664;&#9646;",
+          "fa fa-pause": "&#9208;", "fa fa-play": "&#9654;",
+          "fa fa-step-forward": "&#9646;&#9654;", "fa fa-fast-forward": "&#9197;",
+          "fa fa-plus": "+"}
+
+
+def _offline(html: str) -> str:
+    """Drop the player's CDN stylesheet and draw its buttons with text symbols."""
+    html = re.sub(r'<link rel="stylesheet"\s+href="(https?:)?//[^"]*">\s*', "", html)
+    return re.sub(r'<i class="(fa [^"]*)"></i>',
+                  lambda m: _ICONS.get(m.group(1), m.group(1).split("-")[-1]), html)
 
 
 def _with_first_frame(html: str) -> str:
