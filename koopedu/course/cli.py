@@ -3,6 +3,7 @@
     koopedu release [--source solutions] [--dest notebooks] [--check]
     koopedu grade notebooks/03_pendulum_prediction.ipynb [--master solutions/03_...]
     koopedu lab [--dir notebooks]
+    koopedu doctor
 """
 
 from __future__ import annotations
@@ -55,13 +56,15 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--output", default=None, help="write the executed notebook here")
     lab = sub.add_parser("lab", help="open the course notebooks in JupyterLab")
     lab.add_argument("--dir", default=None, help="folder to open (default: notebooks/)")
+    sub.add_parser("doctor", help="check Python, packages, solvers, kernel and widgets")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``koopedu`` console script; returns the exit status.
 
-    0 on success; 1 if a release fails or ``--check`` finds drift; 2 on a usage error
+    0 on success; 1 if a release fails, ``--check`` finds drift or ``doctor`` finds a
+    needed piece missing; 2 on a usage error
     (missing folder, no masters, JupyterLab not installed).
     """
     args = _parser().parse_args(argv)
@@ -77,6 +80,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             result = grade(args.submission, master, timeout=args.timeout, output=args.output)
             print(result.text())
             return 0
+        if args.command == "doctor":
+            from .doctor import doctor
+
+            return doctor()
         if args.command == "lab":
             folder = _find_notebooks(args.dir)
             try:
