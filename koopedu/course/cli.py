@@ -4,6 +4,7 @@
     koopedu grade notebooks/03_pendulum_prediction.ipynb [--master solutions/03_...]
     koopedu lab [--dir notebooks]
     koopedu doctor
+    koopedu book [--notebooks notebooks] [--out book/_build] [--workers 2]
 """
 
 from __future__ import annotations
@@ -56,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--output", default=None, help="write the executed notebook here")
     lab = sub.add_parser("lab", help="open the course notebooks in JupyterLab")
     lab.add_argument("--dir", default=None, help="folder to open (default: notebooks/)")
+    b = sub.add_parser("book", help="build the course book (HTML) from the student notebooks")
+    b.add_argument("--notebooks", default=None, help="student notebooks (default: notebooks/)")
+    b.add_argument("--out", default=None, help="build folder (default: book/_build)")
+    b.add_argument("--workers", type=int, default=2, help="kernels at a time (2)")
     sub.add_parser("doctor", help="check Python, packages, solvers, kernel and widgets")
     return p
 
@@ -79,6 +84,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ValueError(f"`--master` {master} not found")
             result = grade(args.submission, master, timeout=args.timeout, output=args.output)
             print(result.text())
+            return 0
+        if args.command == "book":
+            from .book import BookError, build_book
+
+            try:
+                report = build_book(args.notebooks, args.out, workers=args.workers)
+            except BookError as err:
+                print(f"koopedu book: {err}", file=sys.stderr)
+                return 1
+            print(report.text())
             return 0
         if args.command == "doctor":
             from .doctor import doctor

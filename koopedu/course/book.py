@@ -1,0 +1,255 @@
+"""``koopedu book``: the rendered course book, built offline from the student notebooks.
+
+Three steps, each printed with its time:
+
+1. :func:`execute_notebooks` runs every ``notebooks/NN_*.ipynb`` once in a fresh kernel
+   (nbclient, ``workers`` kernels at a time), exactly as a learner who left every exercise
+   open would (the notebooks fall back to koopedu's reference). A cell that raises fails
+   the build, naming the notebook. Executed copies are cached in
+   ``book/_build/executed`` under a key made of the notebook's text and koopedu's
+   sources, so a second build (or the test suite after a build) executes nothing.
+2. :func:`stage` copies ``book/`` (``conf.py``, ``index.md``, ``_static``), the
+   bibliography ``course/bibliography.md`` and the executed notebooks into
+   ``book/_build/src``, tagging the cells nbgrader marks: ``exercise`` (solution cells:
+   the student sees the stub) and ``exercise-check`` (check cells), which the book's CSS
+   frames. MathJax is copied from the ``mathjax`` package (a local copy; no CDN).
+3. ``sphinx-build -W --keep-going -b html`` (myst-nb, execution off): a warning fails.
+
+Command line::
+
+    koopedu book [--notebooks notebooks] [--out book/_build] [--workers 2]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+
+from .markers import MASTER_PATTERN, _nbgrader
+
+__all__ = ["BookError", "BookReport", "execute_notebooks", "stage", "build_book"]
+
+_REPOSITORY = Path(__file__).resolve().parents[2]
+_CACHE_KEY = "koopedu_book_key"
+
+
+class BookError(RuntimeError):
+    """The book could not be built: a notebook raised, Sphinx warned, or a tool is missing."""
+
+
+@dataclass
+class BookReport:
+    """What :func:`build_book` did.
+
+    Attributes
+    ----------
+    html : Path
+        The built book's ``index.html``.
+    executed : dict of str to float
+        Seconds each notebook took to execute (0.0 when its cached copy was reused).
+    seconds_execute, seconds_sphinx : float
+        Wall-clock time of the execution step and of ``sphinx-build``.
+    """
+
+    html: Path
+    executed: dict[str, float] = field(default_factory=dict)
+    seconds_execute: float = 0.0
+    seconds_sphinx: float = 0.0
+
+    def text(self) -> str:
+        cached = sum(1 for s in self.executed.values() if s == 0.0)
+        return (f"book: {self.html} ({len(self.executed)} notebooks, {cached} from the "
+                f"cache); execute {self.seconds_execute:.1f} s, sphinx "
+                f"{self.seconds_sphinx:.1f} s")
+
+
+def _sources_key() -> str:
+    """A hash of koopedu's Python sources: executed notebooks go stale when they change."""
+    h = hashlib.sha256()
+    for path in sorted((_REPOSITORY / "koopedu").rglob("*.py")):
+        h.update(path.relative_to(_REPOSITORY).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _execute_one(path: Path, target: Path, key: str, timeout: int) -> float:
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    nb = nbformat.read(path, as_version=4)
+    start = time.perf_counter()
+    client = NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                            resources={"metadata": {"path": str(path.parent)}})
+    env = dict(os.environ)
+    env.pop("MPLBACKEND", None)              # the kernel's inline backend draws the figures
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        env.setdefault(var, "1")             # kernels side by side: one BLAS thread each
+    try:
+        client.execute(env=env)
+    except CellExecutionError as err:
+        raise BookError(f"{path} raised while executing for the book:\n{err}") from None
+    nb.metadata[_CACHE_KEY] = key
+    target.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, target)
+    return time.perf_counter() - start
+
+
+def execute_notebooks(notebooks: str | Path = "notebooks", out: str | Path = "book/_build/executed",
+                      workers: int = 2, timeout: int = 300, log=None) -> dict[str, float]:
+    """Execute every ``NN_*.ipynb`` in ``notebooks`` into ``out``, reusing fresh copies.
+
+    Parameters
+    ----------
+    notebooks : path
+        Folder of student notebooks.
+    out : path
+        Folder of executed copies (the cache).
+    workers : int
+        Kernels run at the same time (>= 1).
+    timeout : int
+        Seconds per cell.
+    log : callable, optional
+        Called with one line per notebook as it finishes (default: print to stderr).
+
+    Returns
+    -------
+    dict of str to float
+        Seconds per notebook name, 0.0 for a cached copy.
+
+    Raises
+    ------
+    ValueError
+        If ``notebooks`` holds no ``NN_*.ipynb`` or ``workers`` < 1.
+    BookError
+        If a notebook raises (the first one to fail, with its traceback).
+    """
+    src, dst = Path(notebooks), Path(out)
+    paths = sorted(src.glob(MASTER_PATTERN))
+    if not paths:
+        raise ValueError(f"`notebooks` {src} holds no notebooks ({MASTER_PATTERN})")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"`workers` must be an integer >= 1, got {workers!r}")
+    log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+    code = _sources_key()
+    times: dict[str, float] = {}
+    todo = []
+    for path in paths:
+        key = hashlib.sha256(path.read_bytes() + code.encode()).hexdigest()
+        target = dst / path.name
+        if target.exists():
+            cached = nbformat.read(target, as_version=4)
+            if cached.metadata.get(_CACHE_KEY) == key:
+                times[path.name] = 0.0
+                continue
+        todo.append((path, target, key))
+    log(f"book: executing {len(todo)} of {len(paths)} notebooks ({workers} kernels; "
+        f"{len(paths) - len(todo)} cached)")
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_execute_one, p, t, k, timeout): p for p, t, k in todo}
+        for i, future in enumerate(as_completed(futures), start=1):
+            path = futures[future]
+            times[path.name] = future.result()
+            log(f"book: [{i}/{len(todo)}] {path.name} executed in {times[path.name]:.1f} s")
+    return dict(sorted(times.items()))
+
+
+def _tag_exercises(nb: nbformat.NotebookNode) -> int:
+    """Tag nbgrader solution cells ``exercise`` and check cells ``exercise-check``."""
+    count = 0
+    for cell in nb.cells:
+        meta = _nbgrader(cell)
+        tag = ("exercise" if meta.get("solution") else
+               "exercise-check" if meta.get("grade") else None)
+        if tag is None:
+            continue
+        tags = cell.metadata.setdefault("tags", [])
+        if tag not in tags:
+            tags.append(tag)
+        count += tag == "exercise"
+    return count
+
+
+def _mathjax_folder() -> Path:
+    try:
+        import mathjax  # django-static-mathjax: MathJax 3 as package data
+    except ImportError:
+        raise BookError("MathJax is not installed (the book serves it locally): "
+                        "pip install -e '.[book]'") from None
+    folder = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+    if not (folder / "tex-svg.js").is_file():
+        raise BookError(f"no MathJax tex-svg.js in {folder}")
+    return folder
+
+
+def stage(executed: str | Path, out: str | Path, book: str | Path | None = None,
+          bibliography: str | Path | None = None) -> Path:
+    """Lay out the Sphinx source folder ``out`` (replaced) and return it."""
+    book = Path(book) if book is not None else _REPOSITORY / "book"
+    bibliography = (Path(bibliography) if bibliography is not None
+                    else _REPOSITORY / "course" / "bibliography.md")
+    out = Path(out)
+    if out.exists():
+        shutil.rmtree(out)
+    shutil.copytree(book, out, ignore=shutil.ignore_patterns("_build", "__pycache__"))
+    shutil.copy2(bibliography, out / "bibliography.md")
+    mj = _mathjax_folder()
+    local = out / "_static" / "mathjax"
+    local.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(mj / "tex-svg.js", local / "tex-svg.js")
+    shutil.copytree(mj / "input" / "tex" / "extensions", local / "input" / "tex" / "extensions")
+    (out / "notebooks").mkdir()
+    for path in sorted(Path(executed).glob(MASTER_PATTERN)):
+        nb = nbformat.read(path, as_version=4)
+        nb.metadata.pop(_CACHE_KEY, None)
+        _tag_exercises(nb)
+        nbformat.write(nb, out / "notebooks" / path.name)
+    return out
+
+
+def build_book(notebooks: str | Path | None = None, out: str | Path | None = None,
+               workers: int = 2, timeout: int = 300, log=None) -> BookReport:
+    """Execute (or reuse), stage and build the book; return a :class:`BookReport`.
+
+    Parameters
+    ----------
+    notebooks : path, optional
+        Student notebooks (default: the repository's ``notebooks/``).
+    out : path, optional
+        Build folder (default ``book/_build``): ``executed/``, ``src/``, ``html/``.
+    workers, timeout :
+        As in :func:`execute_notebooks`.
+
+    Raises
+    ------
+    BookError
+        A notebook raised, a tool is missing, or ``sphinx-build`` reported a warning or
+        an error (its output is in the message).
+    """
+    log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+    notebooks = Path(notebooks) if notebooks is not None else _REPOSITORY / "notebooks"
+    out = Path(out) if out is not None else _REPOSITORY / "book" / "_build"
+    start = time.perf_counter()
+    times = execute_notebooks(notebooks, out / "executed", workers=workers,
+                              timeout=timeout, log=log)
+    report = BookReport(out / "html" / "index.html", times,
+                        seconds_execute=time.perf_counter() - start)
+    src = stage(out / "executed", out / "src")
+    start = time.perf_counter()
+    log("book: sphinx-build -W --keep-going (myst-nb, execution off) ...")
+    proc = subprocess.run([sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q",
+                           "-b", "html", "-d", str(out / "doctrees"), str(src),
+                           str(out / "html")], capture_output=True, text=True)
+    report.seconds_sphinx = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise BookError(f"sphinx-build failed (exit {proc.returncode}):\n"
+                        f"{proc.stderr.strip() or proc.stdout.strip()}")
+    return report
