@@ -11,8 +11,8 @@ Three steps, each printed with its time:
 2. :func:`stage` copies ``book/`` (``conf.py``, ``index.md``, ``_static``), the
    bibliography ``course/bibliography.md`` and the executed notebooks into
    ``book/_build/src``, tagging the cells nbgrader marks: ``exercise`` (solution cells:
-   the student sees the stub) and ``exercise-check`` (check cells), which the book's CSS
-   frames. MathJax is copied from the ``mathjax`` package (a local copy; no CDN).
+   the student sees the stub; a written answer becomes an "Exercise" admonition) and
+   ``exercise-check`` (check cells), which the book's CSS frames. MathJax is copied from the ``mathjax`` package (a local copy; no CDN).
 3. ``sphinx-build -W --keep-going -b html`` (myst-nb, execution off): a warning fails.
 
 Command line::
@@ -76,6 +76,8 @@ def _sources_key() -> str:
     """A hash of koopedu's Python sources: executed notebooks go stale when they change."""
     h = hashlib.sha256()
     for path in sorted((_REPOSITORY / "koopedu").rglob("*.py")):
+        if "course" in path.relative_to(_REPOSITORY / "koopedu").parts[:1]:
+            continue                              # the tooling, not what notebooks run
         h.update(path.relative_to(_REPOSITORY).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()
@@ -163,10 +165,17 @@ def execute_notebooks(notebooks: str | Path = "notebooks", out: str | Path = "bo
 
 
 def _tag_exercises(nb: nbformat.NotebookNode) -> int:
-    """Tag nbgrader solution cells ``exercise`` and check cells ``exercise-check``."""
+    """Tag nbgrader solution code cells ``exercise`` and check cells ``exercise-check``;
+    wrap a written (markdown) exercise in an ``exercise`` admonition. Returns the number
+    of exercises."""
     count = 0
     for cell in nb.cells:
         meta = _nbgrader(cell)
+        if cell.cell_type == "markdown" and meta.get("solution"):
+            cell.source = (":::{admonition} Exercise: write your answer in JupyterLab\n"
+                           f":class: exercise\n\n{cell.source}\n:::")
+            count += 1
+            continue
         tag = ("exercise" if meta.get("solution") else
                "exercise-check" if meta.get("grade") else None)
         if tag is None:
