@@ -11,8 +11,11 @@ inherit it:
   CPU time of unit 02 fell from 13.3 s to 6.5 s; loops of small matrix products, as in
   free runs and MPC steps, were 5-10x slower with the threads fighting over 2 cores).
 
-At the end of a run it prints the time per notebook (the sum over its cells), slowest
-first, beside pytest's ``--durations`` list of the slowest single tests.
+At the end of a run it prints the time per notebook (the sum over its cells, under nbval;
+and the book build's and the browser's own per-notebook times, which those tests record
+as ``("notebook", (label, seconds))`` properties), slowest first, beside pytest's
+``--durations`` list of the slowest single tests, and the lines the book and browser
+tests record as ``("timing", text)`` properties (these reach the controller under xdist).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 _NOTEBOOK_SECONDS: dict[str, float] = defaultdict(float)
+_TIMINGS: list[str] = []
 
 
 @pytest.fixture(autouse=True)
@@ -44,9 +48,20 @@ def pytest_runtest_logreport(report):
     path = report.nodeid.split("::", 1)[0]
     if path.endswith(".ipynb"):
         _NOTEBOOK_SECONDS[path] += report.duration
+    if report.when == "call":
+        for name, value in getattr(report, "user_properties", ()):
+            if name == "timing":
+                _TIMINGS.append(str(value))
+            elif name == "notebook":
+                label, seconds = value
+                _NOTEBOOK_SECONDS[str(label)] += float(seconds)
 
 
 def pytest_terminal_summary(terminalreporter):
+    if _TIMINGS:
+        terminalreporter.section("timings (book build, browser)")
+        for line in _TIMINGS:
+            terminalreporter.write_line(line)
     if not _NOTEBOOK_SECONDS:
         return
     terminalreporter.section("time per notebook (budget: 60 s each)")

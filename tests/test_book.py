@@ -62,7 +62,8 @@ def test_book_builds_every_notebook_into_the_course_map(book, record_property):
                     f"({sum(1 for s in book.executed.values() if s == 0.0)} of "
                     f"{len(book.executed)} notebooks from the cache)")
     for name, seconds in book.executed.items():
-        record_property("notebook", (f"book/{name}", seconds))
+        if seconds > 0:                          # 0.0: reused from the cache
+            record_property("notebook", (f"book/{name}", seconds))
     html_dir = book.html.parent
     assert sorted(book.executed) == [p.name for p in NOTEBOOKS]
     index = book.html.read_text(encoding="utf-8")

@@ -87,9 +87,9 @@ def cart_pendulum_animation(X, dt: float, *, length: float = 0.365, n_frames: in
 # matplotlib's buttons are Font Awesome icons from a CDN stylesheet; offline classrooms get
 # plain text symbols instead (the buttons keep their titles and aria-labels).
 _ICONS = {"fa fa-play fa-flip-horizontal": "&#9664;", "fa fa-minus": "&minus;",
-          "fa fa-fast-backward": "&#9198;", "fa fa-step-backward": "&#9664;&#9646;",
-          "fa fa-pause": "&#9208;", "fa fa-play": "&#9654;",
-          "fa fa-step-forward": "&#9646;&#9654;", "fa fa-fast-forward": "&#9197;",
+          "fa fa-fast-backward": "|&#9664;&#9664;", "fa fa-step-backward": "&#9664;|",
+          "fa fa-pause": "&#9646;&#9646;", "fa fa-play": "&#9654;",
+          "fa fa-step-forward": "|&#9654;", "fa fa-fast-forward": "&#9654;&#9654;|",
           "fa fa-plus": "+"}
 
 
