@@ -170,3 +170,44 @@ def test_bad_arguments_name_the_argument(tmp_path):
     folder = _tiny(tmp_path / "nb", nbformat.v4.new_code_cell("x = 1"))
     with pytest.raises(ValueError, match="`workers`"):
         execute_notebooks(folder, tmp_path / "out", workers=0)
+
+
+def test_the_book_in_a_real_browser(book, tmp_path, record_property):
+    """Every page opens in headless Chromium with nothing failing or fetched from outside,
+    every image decoded, the mathematics typeset by the local MathJax, and each
+    animation showing its first frame."""
+    from _browser import chromium
+
+    start = time.perf_counter()
+    html_dir = book.html.parent
+    pages = sorted(html_dir.glob("*.html")) + sorted((html_dir / "notebooks").glob("*.html"))
+    failed, external, problems, n_math = [], [], [], 0
+    with chromium() as ctx:
+        page = ctx.new_page()
+        page.on("requestfailed", lambda r: failed.append(r.url))
+        page.on("request", lambda r: external.append(r.url)
+                if not r.url.startswith(("file:", "data:", "blob:")) else None)
+        for path in pages:
+            page.goto(path.as_uri())
+            page.wait_for_load_state("load")
+            state = page.evaluate("""async () => {
+              if (window.MathJax && MathJax.startup) { await MathJax.startup.promise; }
+              const imgs = [...document.images];
+              return {bad: imgs.filter(i => !i.complete || i.naturalWidth === 0).map(i => i.src.slice(0, 80)),
+                      anim: [...document.querySelectorAll("img[id^='_anim_img']")].map(i => i.getBoundingClientRect().height),
+                      math: document.querySelectorAll('mjx-container').length};
+            }""")
+            n_math += state["math"]
+            if state["bad"] or any(h < 10 for h in state["anim"]):
+                problems.append((path.name, state))
+            if state["anim"]:
+                page.locator("img[id^='_anim_img']").first.scroll_into_view_if_needed()
+                page.screenshot(path=str(tmp_path / f"book_{path.stem}_animation.png"))
+        page.goto(book.html.as_uri())
+        page.screenshot(path=str(tmp_path / "book_index.png"))
+    record_property("timing", f"book in the browser: {len(pages)} pages in "
+                    f"{time.perf_counter() - start:.1f} s")
+    assert not failed, f"requests that failed: {failed[:5]}"
+    assert not external, f"requests outside the book: {sorted(set(external))[:5]}"
+    assert not problems, problems
+    assert n_math > 0, "no mathematics typeset (MathJax did not run)"
