@@ -3,7 +3,8 @@
 What a learner does, through the UI: open each notebook (it must not be marked modified),
 Run All from the Run menu, and look: no error output, every figure rendered, every
 animation showing a frame without a click, an explorer (ipywidgets slider) that responds,
-and an exercise typed into the editor whose check then passes.
+an animation that plays on the first click, and an exercise typed into the editor whose
+check then passes.
 
 Run All goes through the ``KOOPEDU_BROWSER_RUN`` fastest notebooks (default 2, by the
 execution times the book build recorded, else the first units; ``all`` for every one);
@@ -145,9 +146,16 @@ def test_run_all_in_jupyterlab(lab, browser, path, tmp_path, record_property):
       return out;
     }""")
     anims = page.locator("img[id^='_anim_img']")
-    if anims.count():
-        anims.first.scroll_into_view_if_needed()
-        page.screenshot(path=str(tmp_path / f"{path.stem}_animation.png"))
+    played = []
+    for k in range(anims.count()):                 # the first click on Play plays
+        img = anims.nth(k)
+        img.scroll_into_view_if_needed()
+        page.screenshot(path=str(tmp_path / f"{path.stem}_animation{k}.png"))
+        first = img.get_attribute("src")
+        player = img.locator("xpath=ancestor::div[contains(@class,'animation')][1]")
+        player.locator("button[title='Play']").click()
+        page.wait_for_timeout(800)
+        played.append(img.evaluate("i => i.src") != first)
     page.screenshot(path=str(tmp_path / f"{path.stem}_end.png"))
     saved = _save(page, lab, path.name)
     page.close()
@@ -159,6 +167,7 @@ def test_run_all_in_jupyterlab(lab, browser, path, tmp_path, record_property):
                 if c.cell_type == "code" for o in c.get("outputs", []))
     assert n_png == sum(not s["anim"] for s in shown), \
         f"{path.name}: {n_png} figures saved, {len(shown)} images on the page"
+    assert all(played), f"{path.name}: an animation did not move on the first Play click"
     blank = [s for s in shown if s["w"] == 0 or s["h"] < 10]
     assert not blank, f"{path.name}: images not drawn (0 px): {blank}"
     assert not external, f"{path.name}: requests outside the local server: {external}"
