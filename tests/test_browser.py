@@ -128,11 +128,11 @@ def test_opening_a_notebook_does_not_mark_it_modified(lab, browser, record_prope
     record_property("timing", f"browser: JupyterLab up in {lab.started:.1f} s; opened "
                     f"{len(NOTEBOOKS)} notebooks in {time.perf_counter() - start:.1f} s")
     assert not dirty, f"opening marks these notebooks modified: {dirty}"
+    assert not external, f"requests outside the local server: {sorted(set(external))}"
     if other_python:
         pytest.skip(f"released on another Python than this kernel's "
                     f"{platform.python_version()}, so JupyterLab updates their version: "
                     f"{other_python}")
-    assert not external, f"requests outside the local server: {sorted(set(external))}"
 
 
 @pytest.mark.parametrize("path", _to_run(), ids=lambda p: p.stem)
