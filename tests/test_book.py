@@ -211,3 +211,10 @@ def test_the_book_in_a_real_browser(book, tmp_path, record_property):
     assert not external, f"requests outside the book: {sorted(set(external))[:5]}"
     assert not problems, problems
     assert n_math > 0, "no mathematics typeset (MathJax did not run)"
+
+
+def test_the_book_command_reports_a_usage_error(tmp_path, capsys):
+    from koopedu.course import main
+
+    assert main(["book", "--notebooks", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
+    assert "`notebooks`" in capsys.readouterr().err

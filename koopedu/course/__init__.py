@@ -36,6 +36,8 @@ Command line (console script ``koopedu``, or ``python -m koopedu.course``)::
     koopedu release [--source solutions] [--dest notebooks] [--check]
     koopedu grade notebooks/03_pendulum_prediction.ipynb [--master solutions/03_...]
     koopedu lab
+    koopedu book            # the course book, see :mod:`~koopedu.course.book`
+    koopedu doctor          # the environment check, see :mod:`~koopedu.course.doctor`
 """
 
 from .cli import _find_notebooks, main  # noqa: F401 - the lab's folder search, for tests
