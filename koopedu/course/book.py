@@ -201,7 +201,24 @@ def _mathjax_folder() -> Path:
 
 def stage(executed: str | Path, out: str | Path, book: str | Path | None = None,
           bibliography: str | Path | None = None) -> Path:
-    """Lay out the Sphinx source folder ``out`` (replaced) and return it."""
+    """Lay out the Sphinx source folder ``out`` (replaced) and return it.
+
+    Parameters
+    ----------
+    executed : path
+        Folder of executed student notebooks (from :func:`execute_notebooks`).
+    out : path
+        The source folder to create; an existing one is removed first.
+    book : path, optional
+        The book's own files (default: the repository's ``book/``).
+    bibliography : path, optional
+        Default: the repository's ``course/bibliography.md``.
+
+    Raises
+    ------
+    BookError
+        If the local MathJax copy (``pip install -e '.[book]'``) is missing.
+    """
     book = Path(book) if book is not None else _REPOSITORY / "book"
     bibliography = (Path(bibliography) if bibliography is not None
                     else _REPOSITORY / "course" / "bibliography.md")
