@@ -1,22 +1,27 @@
-"""Checks for unit 04 (dense MPC): the prediction matrices (2.44) and the condensed cost
-(2.42)-(2.43).
+"""Checks for unit 04 (dense MPC): the prediction matrices (2.44), the condensed cost
+(2.42)-(2.43), the inequality rows of the input bounds and the soft output bounds, and the
+learner's dense MPC controller.
 
-Each check compares the learner's function with :mod:`koopedu.mpc.condense` on random,
-seeded predictors, and tests the property the matrices exist for: stacked predictions
-that equal a step-by-step simulation, and a quadratic in U that equals the tracking cost
-(3.5) of that simulation.
+Each check compares the learner's code with :mod:`koopedu.mpc` on random, seeded
+predictors and tests the property the piece exists for: stacked predictions that equal a
+step-by-step simulation, a quadratic in U that equals the tracking cost (3.5) of that
+simulation, inequality rows that equal the bounds evaluated directly, and a controller
+whose plan equals the sparse problem (2.39) solved independently.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .._grading import ReferenceBlocked
 from ..mpc import condense
 from ._core import CheckReport, run_check
 
-__all__ = ["prediction_matrices", "condensed_cost"]
+__all__ = ["prediction_matrices", "condensed_cost", "constraint_matrices", "dense_mpc"]
 
 TOL = 1e-8
+PLAN_TOL = 1e-5          # dense == sparse, two interior-point solves at tight tolerances
+TIGHT = dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)   # Clarabel options
 
 
 def _random_predictor(rng, N, m, rho=0.95):
@@ -28,35 +33,48 @@ def _random_predictor(rng, N, m, rho=0.95):
 
 
 def _rel_err(a, b):
-    return float(np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b))))
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        return np.inf
+    return float(np.max(np.abs(a - b), initial=0.0) / max(1.0, np.max(np.abs(b), initial=0.0)))
 
 
-def _as_pair(out, what):
+def _as_tuple(out, what):
     if not isinstance(out, (tuple, list)) or len(out) != len(what):
         raise ValueError(f"your function must return a tuple ({', '.join(what)}), "
                          f"got {type(out).__name__}")
     return [np.asarray(o, dtype=float) for o in out]
 
 
-def prediction_matrices(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+def _simulate(A, B, z0, U):
+    """z_0 ... z_Np (N, Np+1) under U (m, Np)."""
+    z = [z0]
+    for i in range(U.shape[1]):
+        z.append(A @ z[-1] + B @ U[:, i])
+    return np.array(z).T
+
+
+# ---------------------------------------------------------------- exercise 1 (2.44)
+def prediction_matrices(fn, *, verbose: bool = True, seed: int = 0, N: int = 5,
+                        horizon: int = 7) -> CheckReport:
     """Check ``fn(A, B, horizon) -> (Abar, Bbar)`` against (2.44).
 
     Cases: shapes ((Np+1) N, N) and ((Np+1) N, m Np); Abar and Bbar equal
-    :func:`koopedu.mpc.condense.prediction_matrices` (max relative error <= 1e-8) for
-    one and for two inputs; Z = Abar z_0 + Bbar U equals the simulation
-    z_{i+1} = A z_i + B u_i of a random input sequence.
+    :func:`koopedu.mpc.condense.prediction_matrices` (max relative error <= 1e-8);
+    Z = Abar z_0 + Bbar U equals the simulation z_{i+1} = A z_i + B u_i of a random
+    input sequence; and the same for two inputs (m = 2).
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
-        A, B = _random_predictor(rng, 5, 1)
-        Np = 7
-        Abar, Bbar = _as_pair(fn(A.copy(), B.copy(), Np), ("Abar", "Bbar"))
-        want_a, want_b = ((Np + 1) * 5, 5), ((Np + 1) * 5, Np)
+        A, B = _random_predictor(rng, N, 1)
+        Np = horizon
+        Abar, Bbar = _as_tuple(fn(A.copy(), B.copy(), Np), ("Abar", "Bbar"))
+        want_a, want_b = ((Np + 1) * N, N), ((Np + 1) * N, Np)
         case("shapes", Abar.shape == want_a and Bbar.shape == want_b,
              f"Abar {Abar.shape} (want {want_a}), Bbar {Bbar.shape} (want {want_b})",
-             "Z = [z_0; z_1; ...; z_Np] has Np+1 blocks of N rows; U has m Np entries",
-             stop=True)
+             "Z = [z_0; z_1; ...; z_Np] has Np+1 blocks of N rows (z_0 included); U has "
+             "m Np entries", stop=True)
         ref_a, ref_b = condense.prediction_matrices(A, B, Np)
         ea, eb = _rel_err(Abar, ref_a), _rel_err(Bbar, ref_b)
         case("Abar = [I; A; A^2; ...; A^Np]", ea <= TOL, f"max error {ea:.1e} (tolerance {TOL:g})",
@@ -64,80 +82,77 @@ def prediction_matrices(fn, *, verbose: bool = True, seed: int = 0) -> CheckRepo
         case("Bbar is block lower-triangular with A^(i-1-j) B", eb <= TOL,
              f"max error {eb:.1e} (tolerance {TOL:g})",
              "block row 0 is zero; block (i, j) is A^(i-1-j) B for j < i (u_j first "
-             "acts on z_{j+1})")
-        # The property: stacked prediction = simulation.
-        z0 = rng.normal(size=5)
+             "acts on z_{j+1}, so the power is one less than the distance i - j)")
+        z0 = rng.normal(size=N)
         U = rng.normal(size=(1, Np))
-        z = [z0]
-        for i in range(Np):
-            z.append(A @ z[-1] + B @ U[:, i])
-        Z_sim = np.concatenate(z)
-        Z = Abar @ z0 + Bbar @ U.T.reshape(-1)
-        es = _rel_err(Z, Z_sim)
+        Z_sim = _simulate(A, B, z0, U).T.reshape(-1)
+        es = _rel_err(Abar @ z0 + Bbar @ U.T.reshape(-1), Z_sim)
         case("Abar z_0 + Bbar U equals the simulation z_{i+1} = A z_i + B u_i", es <= TOL,
              f"max error {es:.1e} (tolerance {TOL:g})",
              "U is time-major: U = [u_0; u_1; ...; u_{Np-1}]")
-        # Two inputs: block columns of width m.
         A2, B2 = _random_predictor(rng, 4, 2)
-        Abar2, Bbar2 = _as_pair(fn(A2.copy(), B2.copy(), 5), ("Abar", "Bbar"))
+        Abar2, Bbar2 = _as_tuple(fn(A2.copy(), B2.copy(), 5), ("Abar", "Bbar"))
         ref_a2, ref_b2 = condense.prediction_matrices(A2, B2, 5)
-        ok = Abar2.shape == ref_a2.shape and Bbar2.shape == ref_b2.shape
-        e2 = max(_rel_err(Abar2, ref_a2), _rel_err(Bbar2, ref_b2)) if ok else np.inf
-        case("two inputs (m = 2)", ok and e2 <= TOL,
+        e2 = max(_rel_err(Abar2, ref_a2), _rel_err(Bbar2, ref_b2))
+        case("two inputs (m = 2)", e2 <= TOL,
              f"shapes {Abar2.shape}, {Bbar2.shape}; max error {e2:.1e} (tolerance {TOL:g})",
-             "with m inputs each block column of Bbar is m wide")
+             "with m inputs each block column of Bbar is m wide and holds the m columns of "
+             "A^(i-1-j) B side by side")
 
-    return run_check("prediction_matrices", body, verbose=verbose)
+    return run_check("prediction_matrices", body, verbose=verbose,
+                     blocks="unit04.prediction_matrices")
 
 
-def _tracking_cost(A, B, Cy, Q, R, z0, U, r):
-    """(3.5) by simulation, terminal weight Q; U (m, Np), r (p, Np+1)."""
-    z = z0
-    J = 0.0
+# ---------------------------------------------------------------- exercise 2 (2.42)-(2.43)
+def _tracking_cost(A, B, Cy, Q, R, QN, z0, U, r):
+    """(3.5) by simulation; U (m, Np), r (p, Np+1)."""
+    Y = Cy @ _simulate(A, B, z0, U)
+    E = Y - r
     Np = U.shape[1]
-    for i in range(Np + 1):
-        e = Cy @ z - r[:, i]
-        J += e @ Q @ e
-        if i < Np:
-            J += U[:, i] @ R @ U[:, i]
-            z = A @ z + B @ U[:, i]
-    return float(J)
+    J = sum(E[:, i] @ Q @ E[:, i] + U[:, i] @ R @ U[:, i] for i in range(Np))
+    return float(J + E[:, Np] @ QN @ E[:, Np])
 
 
-def condensed_cost(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
-    """Check ``fn(A, B, Cy, Q, R, horizon) -> (H, G, D)`` against (2.42)-(2.43).
+def condensed_cost(fn, *, verbose: bool = True, seed: int = 0, N: int = 6, m: int = 1,
+                   p: int = 2, horizon: int = 8) -> CheckReport:
+    """Check ``fn(Abar, Bbar, Cy, Q, R, QN, horizon) -> (H, G, D)`` against (2.42)-(2.43).
 
-    The tracking cost (3.5) with terminal weight Q must equal
-    U^T H U + (G^T z_0 + D r)^T U + (terms without U).
+    The tracking cost (3.5) must equal U^T H U + (G^T z_0 + D r)^T U + (terms without U).
 
-    Cases: shapes; H symmetric; H, G, D equal
+    Cases: shapes; H symmetric positive semidefinite; H, G, D equal
     :func:`koopedu.mpc.condense.condensed_cost` (max relative error <= 1e-8); and the
     property J(U) - J(0) = U^T H U + (G^T z_0 + D r)^T U for random z_0, r, U, with J
-    computed by simulating the predictor (relative error <= 1e-8).
+    computed by simulating the predictor (relative error <= 1e-8). The terminal weight QN
+    differs from Q.
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
-        N, m, p, Np = 6, 1, 2, 8
+        Np = horizon
         A, B = _random_predictor(rng, N, m)
         Cy = rng.normal(size=(p, N))
         Q = np.diag(rng.uniform(1.0, 3.0, size=p))
+        QN = np.diag(rng.uniform(5.0, 10.0, size=p))
         R = np.diag(rng.uniform(0.1, 0.5, size=m))
-        H, G, D = _as_pair(fn(A.copy(), B.copy(), Cy.copy(), Q.copy(), R.copy(), Np),
-                           ("H", "G", "D"))
+        Abar, Bbar = condense.prediction_matrices(A, B, Np)
+        H, G, D = _as_tuple(fn(Abar.copy(), Bbar.copy(), Cy.copy(), Q.copy(), R.copy(),
+                               QN.copy(), Np), ("H", "G", "D"))
         want = {"H": (m * Np, m * Np), "G": (N, m * Np), "D": (m * Np, (Np + 1) * p)}
         got = {"H": H.shape, "G": G.shape, "D": D.shape}
         case("shapes", got == want, f"found {got}, want {want}",
              "H is m Np x m Np (independent of N), G is N x m Np, D is m Np x (Np+1) p",
              stop=True)
+        scale = max(1.0, float(np.max(np.abs(H))))
         asym = float(np.max(np.abs(H - H.T)))
-        case("H is symmetric", asym <= TOL * max(1.0, np.max(np.abs(H))),
-             f"max |H - H^T| = {asym:.1e}", "H = Rbar + By^T Qbar By is symmetric")
-        Abar, Bbar = condense.prediction_matrices(A, B, Np)
-        rH, rG, rD = condense.condensed_cost(Abar, Bbar, Cy, Q, R, Q, Np)
+        low = float(np.linalg.eigvalsh(0.5 * (H + H.T)).min())
+        case("H is symmetric positive semidefinite", asym <= TOL * scale and low >= -TOL * scale,
+             f"max |H - H^T| = {asym:.1e}, smallest eigenvalue {low:.2e}",
+             "H = Rbar + By^T Qbar By is a sum of two PSD matrices")
+        rH, rG, rD = condense.condensed_cost(Abar, Bbar, Cy, Q, R, QN, Np)
         for name, mine, ref, hint in [
             ("H = Rbar + By^T Qbar By (2.43)", H, rH,
-             "By = (I_{Np+1} kron Cy) Bbar; Qbar = I_{Np+1} kron Q (terminal weight Q too)"),
+             "By = (I_{Np+1} kron Cy) Bbar; Qbar = blkdiag(Q, ..., Q, QN): the last block "
+             "is the terminal weight; Rbar = I_Np kron R"),
             ("G = 2 Ay^T Qbar By (2.43)", G, rG,
              "the cross term 2 z_0^T Ay^T Qbar By U has a factor 2; Ay = (I kron Cy) Abar"),
             ("D = -2 By^T Qbar", D, rD,
@@ -145,20 +160,230 @@ def condensed_cost(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         ]:
             e = _rel_err(mine, ref)
             case(name, e <= TOL, f"max error {e:.1e} (tolerance {TOL:g})", hint)
-        # Property: the quadratic in U is the tracking cost of the simulated prediction.
         worst = 0.0
         for _ in range(3):
             z0 = rng.normal(size=N)
             r = rng.normal(size=(p, Np + 1))
             U = rng.normal(size=(m, Np))
             Uv = U.T.reshape(-1)
-            dJ = (_tracking_cost(A, B, Cy, Q, R, z0, U, r)
-                  - _tracking_cost(A, B, Cy, Q, R, z0, np.zeros_like(U), r))
+            dJ = (_tracking_cost(A, B, Cy, Q, R, QN, z0, U, r)
+                  - _tracking_cost(A, B, Cy, Q, R, QN, z0, np.zeros_like(U), r))
             quad = float(Uv @ H @ Uv + (G.T @ z0 + D @ r.T.reshape(-1)) @ Uv)
             worst = max(worst, abs(quad - dJ) / max(1.0, abs(dJ)))
         case("U^T H U + (G^T z_0 + D r)^T U equals J(U) - J(0) of (3.5)", worst <= TOL,
              f"max relative error {worst:.1e} (tolerance {TOL:g}) over 3 random (z_0, r, U)",
-             "J sums (y_i - r_i)^T Q (y_i - r_i) for i = 0..Np and u_i^T R u_i for i < Np; "
-             "r is stacked time-major, r = [r_0; r_1; ...]")
+             "J sums (y_i - r_i)^T Q (y_i - r_i) for i < Np, the terminal (y_Np - r_Np)^T QN "
+             "(y_Np - r_Np) and u_i^T R u_i for i < Np; r is stacked time-major, "
+             "r = [r_0; r_1; ...]")
 
-    return run_check("condensed_cost", body, verbose=verbose)
+    return run_check("condensed_cost", body, verbose=verbose, blocks="unit04.condensed_cost")
+
+
+# ---------------------------------------------------------------- exercise 3: the bounds
+def _direct_rows(A, B, Cc, z0, U, s, u_min, u_max, y_min, y_max):
+    """The four blocks of g(U, s, z_0) <= 0 evaluated directly, each (rows,) time-major."""
+    Yc = Cc @ _simulate(A, B, z0, U)[:, 1:]             # (q, Np): y_1 ... y_Np
+    S = s.reshape(U.shape[1], Cc.shape[0]).T            # (q, Np): s_1 ... s_Np
+    return [(U - u_max[:, None]).T.reshape(-1), (u_min[:, None] - U).T.reshape(-1),
+            (Yc - y_max[:, None] - S).T.reshape(-1), (y_min[:, None] - Yc - S).T.reshape(-1)]
+
+
+def constraint_matrices(fn, *, verbose: bool = True, seed: int = 0, N: int = 5, m: int = 1,
+                        q: int = 2, horizon: int = 6) -> CheckReport:
+    """Check ``fn(Abar, Bbar, Cc, horizon, u_min, u_max, y_min, y_max) -> (L, S, M, c)``.
+
+    The rows are L U + S s + M z_0 <= c with s = [s_1; ...; s_Np] (one slack vector
+    s_i (q,) per step i = 1..Np), in four blocks, each time-major: u_i <= u_max,
+    -u_i <= -u_min (i = 0..Np-1), y_i - s_i <= y_max, -y_i - s_i <= -y_min (i = 1..Np),
+    y_i = Cc z_i.
+
+    Cases: shapes; L U + S s + M z_0 - c equals the bounds evaluated on a simulation, block
+    by block, for random (U, s, z_0) (max error <= 1e-8); each slack enters only the rows of
+    its own step and output; and the same with two inputs.
+    """
+    rng = np.random.default_rng(seed)
+
+    def run(case, N, m, q, Np, label=""):
+        A, B = _random_predictor(rng, N, m)
+        Cc = rng.normal(size=(q, N))
+        u_max = rng.uniform(0.5, 2.0, size=m)
+        u_min = -rng.uniform(0.1, 1.0, size=m)
+        y_max = rng.uniform(0.5, 2.0, size=q)
+        y_min = -rng.uniform(0.1, 1.0, size=q)
+        Abar, Bbar = condense.prediction_matrices(A, B, Np)
+        L, S, M, c = _as_tuple(fn(Abar.copy(), Bbar.copy(), Cc.copy(), Np, u_min.copy(),
+                                  u_max.copy(), y_min.copy(), y_max.copy()),
+                               ("L", "S", "M", "c"))
+        rows = 2 * m * Np + 2 * q * Np
+        want = {"L": (rows, m * Np), "S": (rows, q * Np), "M": (rows, N), "c": (rows,)}
+        got = {"L": L.shape, "S": S.shape, "M": M.shape, "c": c.shape}
+        case(f"shapes{label}", got == want, f"found {got}, want {want}",
+             "2 m Np input rows (no u_Np), 2 q Np output rows (steps 1..Np: y_0 is fixed by "
+             "the measurement), one slack column per step and bounded output", stop=True)
+        worst = np.zeros(4)
+        for _ in range(3):
+            z0 = rng.normal(size=N)
+            U = rng.normal(size=(m, Np))
+            s = rng.uniform(0.0, 1.0, size=q * Np)
+            mine = L @ U.T.reshape(-1) + S @ s + M @ z0 - c
+            want_rows = _direct_rows(A, B, Cc, z0, U, s, u_min, u_max, y_min, y_max)
+            start = 0
+            for k, w in enumerate(want_rows):
+                worst[k] = max(worst[k], _rel_err(mine[start:start + w.size], w))
+                start += w.size
+        names = ["u_i <= u_max", "-u_i <= -u_min", "y_i - s_i <= y_max", "-y_i - s_i <= -y_min"]
+        hints = ["block 1 is +U against +u_max, one row per input and step, time-major",
+                 "block 2 is the lower input bound multiplied by -1: both sides change sign",
+                 "y_i = Cc z_i with z_i from (2.44) for i = 1..Np (drop the rows of z_0); the "
+                 "slack of step i loosens the bound: it enters with a minus sign on the left",
+                 "the lower output bound times -1: -y_i - s_i <= -y_min, with the same slack "
+                 "s_i as the upper bound of that step"]
+        for k in range(4):
+            case(f"rows {names[k]}{label}", worst[k] <= TOL,
+                 f"max error {worst[k]:.1e} against the bound evaluated on a simulation",
+                 hints[k])
+        # each slack belongs to one step and one output: its column of S touches the two
+        # output rows of that (step, output) pair and nothing else
+        expect = np.zeros((rows, q * Np))
+        expect[2 * m * Np:2 * m * Np + q * Np] = -np.eye(q * Np)
+        expect[2 * m * Np + q * Np:] = -np.eye(q * Np)
+        es = _rel_err(S, expect)
+        case(f"one slack per step and output{label}", es <= TOL,
+             f"max |S - expected| = {es:.1e}",
+             "s_i is the slack of step i alone (a slack shared by all steps would let a "
+             "violation at one step loosen the bound at every other); input rows have no slack")
+
+    def body(case):
+        run(case, N, m, q, horizon)
+        run(case, 4, 2, 1, 4, " (m = 2, q = 1)")
+
+    return run_check("constraint_matrices", body, verbose=verbose,
+                     blocks="unit04.constraint_matrices")
+
+
+# ---------------------------------------------------------------- exercise 4: the controller
+def _test_model(rng, N, m, n_out):
+    """A random stable lifted predictor with the identity lift (C = I: y = first rows)."""
+    from ..edmd import KoopmanPredictor
+    from ..lifting import IdentityLift
+
+    A, B = _random_predictor(rng, N, m, rho=0.97)
+    return KoopmanPredictor(A, 0.3 * B, np.eye(N), IdentityLift(N), dt=0.01)
+
+
+def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
+              horizon: int = 12) -> CheckReport:
+    """Check the learner's controller class ``cls(model, horizon, **problem)``.
+
+    ``cls`` takes :class:`koopedu.KoopmanMPC`'s problem keywords (``Q, R, QN, u_min,
+    u_max, y_min, y_max, output, constrained, soft, soft_weight, soft_linear,
+    on_failure``) and ``solver_options``; ``control(x, y_ref)`` returns u_0 and sets
+    ``last`` (an :class:`koopedu.mpc.MPCSolution`).
+
+    Cases, on random predictors with active input and output bounds: the plan equals
+    :class:`koopedu.SparseMPC` (2.39) and :class:`koopedu.KoopmanMPC` (max difference
+    <= 1e-5); a new reference and a new state reuse the problem (same answer as a fresh
+    controller); a state outside the output bound gives the slacks of the per-step soft
+    bound; two inputs; and an infeasible hard-bounded problem gives a failed status (not a
+    plan) and the fallback with ``on_failure="fallback"``.
+    """
+    from ..mpc import KoopmanMPC, MPCFailure, SparseMPC
+
+    rng = np.random.default_rng(seed)
+
+    def body(case):
+        if isinstance(cls, type) and issubclass(cls, (KoopmanMPC, SparseMPC)):
+            raise ReferenceBlocked("your controller is a subclass of koopedu's KoopmanMPC or "
+                                   "SparseMPC, the library's own answer to exercise "
+                                   "unit04.dense_mpc: build the QP yourself")
+        model = _test_model(rng, N, 1, N)
+        kw = dict(Q=50.0, R=0.05, QN=80.0, u_min=-0.6, u_max=0.8, y_min=-0.4, y_max=0.3,
+                  output=[0], constrained=[0])
+        mine = cls(model, horizon, solver_options=TIGHT, **kw)
+        x0 = 0.2 * rng.normal(size=N)
+        r = np.linspace(-0.2, 0.6, horizon + 1)[None, :]          # leaves the output box
+        u0 = np.asarray(mine.control(x0, r), float)
+        sol = mine.last
+        case("control returns u_0 (m,) and sets last", u0.shape == (1,) and sol is not None
+             and np.asarray(sol.u).shape == (1, horizon) and bool(sol.ok),
+             f"u_0 {u0.shape}, last.u {None if sol is None else np.asarray(sol.u).shape}",
+             "_solve must return a SolverResult whose u is (m, Np) (time in columns) with "
+             "ok=True for an optimal status", stop=True)
+        sparse = SparseMPC(model, horizon, solver_options=TIGHT, **kw)
+        dense = KoopmanMPC(model, horizon, **kw)
+        sparse.control(x0, r)
+        dense.control(x0, r)
+        U_ref = dense.last.u
+        active = (np.sum(np.isclose(U_ref, kw["u_max"], atol=1e-6)
+                         | np.isclose(U_ref, kw["u_min"], atol=1e-6)),
+                  int(np.sum(dense.last.y_pred[0, 1:] >= kw["y_max"] - 1e-6)))
+        e_s = float(np.abs(sol.u - sparse.last.u).max())
+        e_d = float(np.abs(sol.u - U_ref).max())
+        hint = ("compare your cost with (3.5) (terminal weight QN on the last output), the "
+                "signs of the lower bounds, and the rows of y_1 ... y_Np")
+        case("plan equals the sparse problem (2.39)", e_s <= PLAN_TOL,
+             f"max |U - U_sparse| = {e_s:.1e} (tolerance {PLAN_TOL:g}; "
+             f"{active[0]} inputs and {active[1]} outputs at their bounds)", hint)
+        case("plan equals koopedu's dense QP", e_d <= PLAN_TOL,
+             f"max |U - U_KoopmanMPC| = {e_d:.1e} (tolerance {PLAN_TOL:g})", hint)
+        # the parameters: a new state and reference, same controller object
+        x1 = 0.2 * rng.normal(size=N)
+        r1 = np.full((1, horizon + 1), -0.5)
+        mine.control(x1, r1)
+        dense.control(x1, r1)
+        e1 = float(np.abs(mine.last.u - dense.last.u).max())
+        case("a new z_0 and reference, same problem object", e1 <= PLAN_TOL,
+             f"max difference {e1:.1e} after changing x and y_ref",
+             "z_0 and r must be cvxpy Parameters whose values you set in every solve; "
+             "building them into constants fixes the first state and reference")
+        # a state outside the output bound: the slack of each step
+        x_out = np.linalg.solve(model.A, 0.9 * np.eye(N)[0])    # y_1 = 0.9 + (B u_0)_0
+        r_out = np.full((1, horizon + 1), 0.6)
+        mine.control(x_out, r_out)
+        dense.control(x_out, r_out)
+        e_o = float(np.abs(mine.last.u - dense.last.u).max())
+        sl_m = np.asarray(mine.last.slack, float)
+        sl_r = dense.last.slack
+        e_sl = _rel_err(sl_m, sl_r)
+        case("outside the output bound: per-step slacks", e_o <= PLAN_TOL and e_sl <= 1e-4,
+             f"max |dU| = {e_o:.1e}, slacks: max error {e_sl:.1e} (koopedu's slack "
+             f"{np.round(sl_r.ravel()[:4], 3).tolist()}...)",
+             "one slack s_i >= 0 per step i = 1..Np (and bounded output), penalized by "
+             "soft_weight ||s||^2 + soft_linear sum(s); return it as (n_con, Np)")
+        # two inputs, two tracked and bounded outputs
+        model2 = _test_model(rng, 4, 2, 4)
+        kw2 = dict(Q=[30.0, 10.0], R=[0.1, 0.2], u_min=[-0.5, -0.3], u_max=[0.5, 0.4],
+                   y_min=[-0.3, -0.2], y_max=[0.3, 0.25], output=[0, 1], constrained=[0, 1])
+        mine2 = cls(model2, 8, solver_options=TIGHT, **kw2)
+        dense2 = KoopmanMPC(model2, 8, **kw2)
+        x2 = 0.2 * rng.normal(size=4)
+        r2 = np.array([0.5, -0.4])
+        mine2.control(x2, r2)
+        dense2.control(x2, r2)
+        e2 = float(np.abs(np.asarray(mine2.last.u) - dense2.last.u).max())
+        case("two inputs and two bounded outputs", e2 <= PLAN_TOL,
+             f"max |dU| = {e2:.1e} (tolerance {PLAN_TOL:g})",
+             "U is time-major [u_0; u_1; ...]: reshape the solver's vector to (Np, m) "
+             "and transpose; the slacks likewise to (Np, n_con)")
+        # an infeasible hard problem: a status, not a plan
+        hard = cls(model, horizon, solver_options=TIGHT,
+                   **dict(kw, soft=False, on_failure="fallback"))
+        x_far = np.linalg.solve(model.A, 5.0 * np.eye(N)[0])    # y_1 = 5 + (B u_0)_0 > y_max
+        u_h = np.asarray(hard.control(x_far, r_out), float)
+        ok_fb = (hard.last is not None and not hard.last.ok and bool(hard.last.fallback)
+                 and np.all(np.isfinite(u_h)))
+        case("infeasible hard bounds: a failed status and the fallback", ok_fb,
+             f"status {None if hard.last is None else hard.last.status!r}, u_0 {u_h}",
+             "when the solver's status is not optimal, return SolverResult(None, status, "
+             "False): settle() then applies the fallback (or raises MPCFailure)")
+        hard_r = cls(model, horizon, solver_options=TIGHT, **dict(kw, soft=False))
+        try:
+            hard_r.control(x_far, r_out)
+            raised = False
+        except MPCFailure:
+            raised = True
+        case("infeasible hard bounds raise MPCFailure by default", raised,
+             "no MPCFailure was raised" if not raised else "",
+             "a plan from an infeasible problem is garbage: report the failure instead")
+
+    return run_check("dense_mpc", body, verbose=verbose, blocks="unit04.dense_mpc")
