@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._grading import ReferenceBlocked
+from .._grading import ReferenceBlocked, reference_for
 from ..mpc import condense
 from ._core import CheckReport, run_check
 
-__all__ = ["prediction_matrices", "condensed_cost", "constraint_matrices", "dense_mpc"]
+__all__ = ["prediction_matrices", "condensed_cost", "constraint_matrices", "dense_mpc",
+           "reference_constraint_matrices", "reference_dense_mpc"]
 
 TOL = 1e-8
 PLAN_TOL = 1e-5          # dense == sparse, two interior-point solves at tight tolerances
@@ -259,6 +260,68 @@ def constraint_matrices(fn, *, verbose: bool = True, seed: int = 0, N: int = 5, 
 
     return run_check("constraint_matrices", body, verbose=verbose,
                      blocks="unit04.constraint_matrices")
+
+
+@reference_for("unit04.constraint_matrices")
+def reference_constraint_matrices(Abar, Bbar, Cc, horizon: int, u_min, u_max, y_min, y_max
+                                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """koopedu's answer to exercise 3: the rows L U + S s + M z_0 <= c of the input bounds
+    and the soft output bounds, one slack vector s_i (q,) per step i = 1..Np.
+
+    Parameters
+    ----------
+    Abar, Bbar : arrays, shapes ((Np+1) N, N) and ((Np+1) N, m Np), from (2.44)
+    Cc : array, shape (q, N)
+        The bounded output rows (y_c,i = Cc z_i).
+    horizon : int
+        Np >= 1.
+    u_min, u_max : arrays, shape (m,)
+    y_min, y_max : arrays, shape (q,)
+        Bounds; an infinite entry gives a row with an infinite c (drop it before solving).
+
+    Returns
+    -------
+    L : array (2 m Np + 2 q Np, m Np);  S : array (same rows, q Np);  M : array (same rows, N)
+    c : array (same rows,)
+        Four blocks, each time-major: u_i <= u_max and -u_i <= -u_min (i = 0..Np-1),
+        y_c,i - s_i <= y_max and -y_c,i - s_i <= -y_min (i = 1..Np); s = [s_1; ...; s_Np].
+        The thesis's (2.43)-(2.44) stacks the same rows step by step, E_i z_i + F_i u_i
+        <= b_i, without slacks.
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not fit together.
+    """
+    Abar, Bbar, Cc = (np.asarray(a, float) for a in (Abar, Bbar, Cc))
+    Np = int(horizon)
+    if Np < 1 or Abar.shape[0] % (Np + 1) or Bbar.shape[1] % Np:
+        raise ValueError(f"`horizon` = {horizon} does not fit Abar {Abar.shape} and "
+                         f"Bbar {Bbar.shape}")
+    N, q, m = Abar.shape[1], Cc.shape[0], Bbar.shape[1] // Np
+    if Cc.ndim != 2 or Cc.shape[1] != N:
+        raise ValueError(f"`Cc` must have shape (q, {N}), found {Cc.shape}")
+    Cbar = np.kron(np.eye(Np + 1), Cc)
+    Ac, Bc = (Cbar @ Abar)[q:], (Cbar @ Bbar)[q:]            # y_1 ... y_Np
+    I_u, I_s = np.eye(m * Np), np.eye(q * Np)
+    L = np.vstack([I_u, -I_u, Bc, -Bc])
+    S = np.vstack([np.zeros((2 * m * Np, q * Np)), -I_s, -I_s])
+    M = np.vstack([np.zeros((2 * m * Np, N)), Ac, -Ac])
+    tile = lambda b, size: np.tile(np.broadcast_to(np.asarray(b, float), (size,)), Np)  # noqa: E731
+    c = np.concatenate([tile(u_max, m), -tile(u_min, m), tile(y_max, q), -tile(y_min, q)])
+    return L, S, M, c
+
+
+@reference_for("unit04.dense_mpc")
+def reference_dense_mpc(model, horizon: int = 100, *, solver: str = "CLARABEL",
+                        solver_options: dict | None = None, **problem):
+    """koopedu's answer to exercise 4, with the learner's signature: the dense QP
+    (2.42)-(2.44) as a CVXPY problem compiled once, ``koopedu.KoopmanMPC(model, horizon,
+    path="cvxpy", solver=solver, solver_options=solver_options, **problem)``."""
+    from ..mpc import KoopmanMPC
+
+    return KoopmanMPC(model, horizon, path="cvxpy", solver=solver,
+                      solver_options=solver_options, **problem)
 
 
 # ---------------------------------------------------------------- exercise 4: the controller

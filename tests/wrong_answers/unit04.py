@@ -56,48 +56,50 @@ def constraint_matrices(Abar, Bbar, Cc, horizon, u_min, u_max, y_min, y_max):
 _DENSE = """\
 import cvxpy as cp
 
+
 class DenseMPC(ke.mpc._linear.LinearMPC):
-    def __init__(self, model, horizon=100, *, solver="CLARABEL", solver_options=None, **problem):
+    def __init__(self, model, horizon=100, *, solver="CLARABEL", solver_options=None,
+                 **problem):
         super().__init__(model, horizon, **problem)
         self.solver, self.solver_options = solver, dict(solver_options or {})
-        Np, N, m, p, q = self.Np, self.N, self.m, self.p, self.n_con
+        ### BEGIN SOLUTION
+        Np, N, m = self.Np, self.N, self.m
         Abar, Bbar = ke.mpc.condense.prediction_matrices(self.A, self.B, Np)
-        H, G, D = ke.mpc.condense.condensed_cost(Abar, Bbar, self.Cy, self.Q, self.R, self.QN, Np)
-        self._U = cp.Variable(m * Np)
+        H, G, D = ke.mpc.condense.condensed_cost(Abar, Bbar, self.Cy, self.Q, self.R,
+                                                 self.QN, Np)
+        L, S, M, c = ke.checks.unit04.reference_constraint_matrices(
+            Abar, Bbar, self.Cc, Np, self.u_min, self.u_max, self.y_min, self.y_max)
+        keep = np.isfinite(c)                        # an infinite bound is no row at all
+        L, S, M, c = L[keep], S[keep], M[keep], c[keep]
+        self._U = cp.Variable(m * Np)                # U = [u_0; ...; u_{Np-1}]
         self._z0 = cp.Parameter(N)
-        self._r = cp.Parameter((Np + 1) * p)
+        self._r = cp.Parameter((Np + 1) * self.p)    # r = [r_0; ...; r_Np]
         cost = cp.quad_form(self._U, cp.psd_wrap(H)) + (G.T @ self._z0 + D @ self._r) @ self._U
-        lo, hi = np.tile(self.u_min, Np), np.tile(self.u_max, Np)
-        cons = [self._U[np.isfinite(lo)] >= lo[np.isfinite(lo)],
-                self._U[np.isfinite(hi)] <= hi[np.isfinite(hi)]]
+        rows = L @ self._U + M @ self._z0
         self._s = None
-        if self.has_output_bounds:
-            Cbar = np.kron(np.eye(Np + 1), self.Cc)
-            Yc = ((Cbar @ Abar) @ self._z0 + (Cbar @ Bbar) @ self._U)[q:]   # y_1 ... y_Np
-            lo, hi = np.tile(self.y_min, Np), np.tile(self.y_max, Np)
-            slack = 0
-            if self.soft:
-                self._s = cp.Variable(q * Np, nonneg=True)      # s_i for i = 1..Np
-                slack = self._s
-                cost = cost + self.soft_weight * cp.sum_squares(self._s) \
-                    + self.soft_linear * cp.sum(self._s)
-            cons += [(Yc - slack)[np.isfinite(hi)] <= hi[np.isfinite(hi)],
-                     (Yc + slack)[np.isfinite(lo)] >= lo[np.isfinite(lo)]]
-        self._problem = cp.Problem(cp.Minimize(cost), cons)
+        if self.soft and self.has_output_bounds:
+            self._s = cp.Variable(S.shape[1], nonneg=True)    # s = [s_1; ...; s_Np]
+            rows = rows + S @ self._s
+            cost = cost + self.soft_weight * cp.sum_squares(self._s) \\
+                + self.soft_linear * cp.sum(self._s)
+        self._problem = cp.Problem(cp.Minimize(cost), [rows <= c] if c.size else [])
+        ### END SOLUTION
 
     def _solve(self, z0, ref):
+        ### BEGIN SOLUTION
         self._z0.value = z0
         self._r.value = ref.T.reshape(-1)
         try:
             self._problem.solve(solver=self.solver, **self.solver_options)
         except cp.error.SolverError as exc:
             return ke.mpc.SolverResult(None, f"solver error: {exc}", False)
-        status = self._problem.status
-        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+        status = str(self._problem.status)
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._U.value is None:
             return ke.mpc.SolverResult(None, status, False)
         U = self._U.value.reshape(self.Np, self.m).T
         s = None if self._s is None else self._s.value.reshape(self.Np, self.n_con).T
         return ke.mpc.SolverResult(U, status, True, slack=s)
+        ### END SOLUTION
 """
 
 WRONG = {
@@ -149,13 +151,15 @@ WRONG = {
     },
     "unit04.dense_mpc": {
         "a slack shared by all steps": _variant(
-            _DENSE, "self._s = cp.Variable(q * Np, nonneg=True)",
-            "self._shared = cp.Variable(q, nonneg=True)\n"
-            "                self._s = cp.hstack([self._shared] * Np)"),
-        "the wrong sign of the lower output bound": _variant(
-            _DENSE, ">= lo[np.isfinite(lo)]]", ">= -lo[np.isfinite(lo)]]"),
+            _DENSE, "self._s = cp.Variable(S.shape[1], nonneg=True)",
+            "self._s = cp.hstack([cp.Variable(self.n_con, nonneg=True)] * Np)"),
+        "the slack weights left out (a free slack)": _variant(
+            _DENSE, "cost = cost + self.soft_weight * cp.sum_squares(self._s) \\\n"
+                    "                + self.soft_linear * cp.sum(self._s)",
+            "cost = cost + 0.0 * cp.sum(self._s)"),
         "no terminal weight (Q on the last output)": _variant(
-            _DENSE, "self.Q, self.R, self.QN, Np)", "self.Q, self.R, self.Q, Np)"),
+            _DENSE, "self.Q, self.R,\n                                                 self.QN, Np)",
+            "self.Q, self.R,\n                                                 self.Q, Np)"),
         "the plan read state-major (u reshaped to (m, Np))": _variant(
             _DENSE, "U = self._U.value.reshape(self.Np, self.m).T",
             "U = self._U.value.reshape(self.m, self.Np)"),
