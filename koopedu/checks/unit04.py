@@ -325,7 +325,7 @@ def reference_dense_mpc(model, horizon: int = 100, *, solver: str = "CLARABEL",
 
 
 # ---------------------------------------------------------------- exercise 4: the controller
-def _test_model(rng, N, m, n_out):
+def _test_model(rng, N, m):
     """A random stable lifted predictor with the identity lift (C = I: y = first rows)."""
     from ..edmd import KoopmanPredictor
     from ..lifting import IdentityLift
@@ -359,7 +359,7 @@ def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
             raise ReferenceBlocked("your controller is a subclass of koopedu's KoopmanMPC or "
                                    "SparseMPC, the library's own answer to exercise "
                                    "unit04.dense_mpc: build the QP yourself")
-        model = _test_model(rng, N, 1, N)
+        model = _test_model(rng, N, 1)
         kw = dict(Q=50.0, R=0.05, QN=80.0, u_min=-0.6, u_max=0.8, y_min=-0.4, y_max=0.3,
                   output=[0], constrained=[0])
         mine = cls(model, horizon, solver_options=TIGHT, **kw)
@@ -414,7 +414,7 @@ def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
              "one slack s_i >= 0 per step i = 1..Np (and bounded output), penalized by "
              "soft_weight ||s||^2 + soft_linear sum(s); return it as (n_con, Np)")
         # two inputs, two tracked and bounded outputs
-        model2 = _test_model(rng, 4, 2, 4)
+        model2 = _test_model(rng, 4, 2)
         kw2 = dict(Q=[30.0, 10.0], R=[0.1, 0.2], u_min=[-0.5, -0.3], u_max=[0.5, 0.4],
                    y_min=[-0.3, -0.2], y_max=[0.3, 0.25], output=[0, 1], constrained=[0, 1])
         mine2 = cls(model2, 8, solver_options=TIGHT, **kw2)
