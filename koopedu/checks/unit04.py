@@ -331,7 +331,7 @@ def _test_model(rng, N, m):
     from ..lifting import IdentityLift
 
     A, B = _random_predictor(rng, N, m, rho=0.97)
-    return KoopmanPredictor(A, 0.3 * B, np.eye(N), IdentityLift(N), dt=0.01)
+    return KoopmanPredictor(A, B, np.eye(N), IdentityLift(N), dt=0.01)
 
 
 def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
@@ -400,7 +400,10 @@ def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
              "z_0 and r must be cvxpy Parameters whose values you set in every solve; "
              "building them into constants fixes the first state and reference")
         # a state outside the output bound: the slack of each step
-        x_out = np.linalg.solve(model.A, 0.9 * np.eye(N)[0])    # y_1 = 0.9 + (B u_0)_0
+        # y_1 = y_0^+ + (B u_0)_0 with y_0^+ = (A x)_0 so high that no input in the box
+        # brings y_1 back below y_max: the slack of step 1 is at least 0.3
+        reach = float(np.abs(model.B[0]).sum() * max(abs(kw["u_min"]), abs(kw["u_max"])))
+        x_out = np.linalg.solve(model.A, (kw["y_max"] + 0.3 + reach) * np.eye(N)[0])
         r_out = np.full((1, horizon + 1), 0.6)
         mine.control(x_out, r_out)
         dense.control(x_out, r_out)
@@ -426,19 +429,20 @@ def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
         e2 = float(np.abs(np.asarray(mine2.last.u) - dense2.last.u).max())
         case("two inputs and two bounded outputs", e2 <= PLAN_TOL,
              f"max |dU| = {e2:.1e} (tolerance {PLAN_TOL:g})",
-             "U is time-major [u_0; u_1; ...]: reshape the solver's vector to (Np, m) "
-             "and transpose; the slacks likewise to (Np, n_con)")
+             "U is time-major [u_0; u_1; ...]: entries i m ... i m + m - 1 of the solver's "
+             "vector are u_i, which is column i of the (m, Np) plan; the slacks likewise")
         # an infeasible hard problem: a status, not a plan
         hard = cls(model, horizon, solver_options=TIGHT,
                    **dict(kw, soft=False, on_failure="fallback"))
-        x_far = np.linalg.solve(model.A, 5.0 * np.eye(N)[0])    # y_1 = 5 + (B u_0)_0 > y_max
+        x_far = 3.0 * x_out                                      # y_1 >= 1.8 + 2 reach > y_max
         u_h = np.asarray(hard.control(x_far, r_out), float)
         ok_fb = (hard.last is not None and not hard.last.ok and bool(hard.last.fallback)
                  and np.all(np.isfinite(u_h)))
         case("infeasible hard bounds: a failed status and the fallback", ok_fb,
              f"status {None if hard.last is None else hard.last.status!r}, u_0 {u_h}",
-             "when the solver's status is not optimal, return SolverResult(None, status, "
-             "False): settle() then applies the fallback (or raises MPCFailure)")
+             "when the solver's status is not optimal, return a SolverResult without a plan "
+             "(u None) and ok False: the base class then applies the fallback (or raises "
+             "MPCFailure)")
         hard_r = cls(model, horizon, solver_options=TIGHT, **dict(kw, soft=False))
         try:
             hard_r.control(x_far, r_out)
