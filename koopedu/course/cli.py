@@ -3,6 +3,7 @@
     koopedu release [--source solutions] [--dest notebooks] [--check]
     koopedu grade notebooks/03_pendulum_prediction.ipynb [--master solutions/03_...]
     koopedu lab [--dir notebooks]
+    koopedu exercises [--folder solutions] [--format text|markdown]
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .exercises import exercise_table, format_table
 from .grading import grade
 from .markers import MASTER_PATTERN, ReleaseError
 from .releasing import release
@@ -55,6 +57,10 @@ def _parser() -> argparse.ArgumentParser:
     g.add_argument("--output", default=None, help="write the executed notebook here")
     lab = sub.add_parser("lab", help="open the course notebooks in JupyterLab")
     lab.add_argument("--dir", default=None, help="folder to open (default: notebooks/)")
+    ex = sub.add_parser("exercises", help="print the table of the masters' exercises")
+    ex.add_argument("--folder", default="solutions", help="folder of masters (solutions)")
+    ex.add_argument("--format", default="text", choices=("text", "markdown"),
+                    help="text (default) or a markdown table")
     return p
 
 
@@ -76,6 +82,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ValueError(f"`--master` {master} not found")
             result = grade(args.submission, master, timeout=args.timeout, output=args.output)
             print(result.text())
+            return 0
+        if args.command == "exercises":
+            print(format_table(exercise_table(args.folder), args.format))
             return 0
         if args.command == "lab":
             folder = _find_notebooks(args.dir)
