@@ -3,6 +3,7 @@ tested on a synthetic master; the line count agrees with the course standard's t
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import nbformat
@@ -15,6 +16,7 @@ from koopedu.course.exercises import (
     exercise_table,
     format_table,
     hidden_statements,
+    proposed_points,
     solution_lines,
 )
 
@@ -98,6 +100,12 @@ def test_counts():
     assert hidden_statements("print(1)") == 0
 
 
+def test_proposed_points_follow_the_work():
+    row = ExerciseRow("04", "04_x.ipynb", "unit04.x", "ex_x", "x", 1.0, 0, "", "", "", 0)
+    assert [proposed_points(replace(row, lines=n)) for n in (0, 1, 4, 5, 9, 10, 15, 40)] == [
+        2, 1, 1, 2, 2, 3, 4, 4]
+
+
 def test_line_count_agrees_with_the_course_standard():
     """The count is the one tests/test_exercises.py holds every exercise to."""
     from test_exercises import _solution_lines
@@ -115,13 +123,13 @@ def test_formats_and_the_command(tmp_path, capsys):
     rows = exercise_table(folder)
     md = format_table(rows, "markdown")
     assert md.splitlines()[0] == ("| unit | exercise | points | lines | drives | public check "
-                                  "| hidden |")
+                                  "| hidden | proposed |")
     assert "| 00 | unit00.rk4_step | 3 | 5 | the convergence plot |" in md
-    assert "- unit 00: 3 exercise(s), 5 points, 6 lines" in md
+    assert "- unit 00: 3 exercise(s), 5 points, 6 lines, 5 proposed" in md
     text = format_table(rows)
     assert text.splitlines()[0].split() == ["unit", "exercise", "points", "lines", "drives",
-                                            "public", "check", "hidden"]
-    assert "course: 3 exercise(s), 5 points, 6 lines" in text
+                                            "public", "check", "hidden", "proposed"]
+    assert "course: 3 exercise(s), 5 points, 6 lines, 5 proposed" in text
     with pytest.raises(ValueError, match="`fmt`"):
         format_table(rows, "html")
     assert main(["exercises", "--folder", str(folder), "--format", "markdown"]) == 0

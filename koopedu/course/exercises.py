@@ -23,7 +23,7 @@ import nbformat
 from .markers import BEGIN_HIDDEN, BEGIN_SOLUTION, END_HIDDEN, END_SOLUTION, MASTER_PATTERN
 
 __all__ = ["ExerciseRow", "exercise_table", "solution_lines", "hidden_statements",
-           "format_table"]
+           "proposed_points", "format_table"]
 
 _SOLUTION = re.compile(rf"{BEGIN_SOLUTION}\n(.*?){END_SOLUTION}", re.S)
 _HIDDEN = re.compile(rf"{BEGIN_HIDDEN}\n(.*?){END_HIDDEN}", re.S)
@@ -181,8 +181,21 @@ def exercise_table(folder: str | os.PathLike = "solutions") -> list[ExerciseRow]
     return [row for path in masters for row in _rows_of(path)]
 
 
+def proposed_points(row: ExerciseRow) -> int:
+    """The points ``course/grading.md`` proposes for an exercise: weight by the work.
+
+    A code exercise earns ``1 + lines // 5``, at most 4 (1 to 4 lines of solution: 1 point;
+    5 to 9: 2; 10 to 14: 3; 15 or more: 4); a written answer (no solution code) earns 2.
+    """
+    if row.lines == 0:
+        return 2
+    return min(4, 1 + row.lines // 5)
+
+
 def format_table(rows: list[ExerciseRow], fmt: str = "text") -> str:
     """The rows as a text or a markdown table, with the points and lines per unit.
+
+    The last column is :func:`proposed_points`.
 
     Parameters
     ----------
@@ -191,17 +204,19 @@ def format_table(rows: list[ExerciseRow], fmt: str = "text") -> str:
     """
     if fmt not in ("text", "markdown"):
         raise ValueError(f"`fmt` must be 'text' or 'markdown', got {fmt!r}")
-    head = ("unit", "exercise", "points", "lines", "drives", "public check", "hidden")
+    head = ("unit", "exercise", "points", "lines", "drives", "public check", "hidden",
+            "proposed")
     body = [(r.unit, r.exercise, f"{r.points:g}", str(r.lines), r.drives or "-",
              (f"{r.check}: {r.check_summary}" if r.check_summary else r.check) or "-",
-             str(r.hidden)) for r in rows]
+             str(r.hidden), str(proposed_points(r))) for r in rows]
     units: dict[str, list[ExerciseRow]] = {}
     for r in rows:
         units.setdefault(r.unit, []).append(r)
-    totals = [f"unit {u}: {len(rs)} exercise(s), {sum(r.points for r in rs):g} points, "
-              f"{sum(r.lines for r in rs)} lines" for u, rs in units.items()]
-    totals.append(f"course: {len(rows)} exercise(s), {sum(r.points for r in rows):g} points, "
-                  f"{sum(r.lines for r in rows)} lines")
+    def total(label: str, rs: list[ExerciseRow]) -> str:
+        return (f"{label}: {len(rs)} exercise(s), {sum(r.points for r in rs):g} points, "
+                f"{sum(r.lines for r in rs)} lines, {sum(map(proposed_points, rs))} proposed")
+
+    totals = [total(f"unit {u}", rs) for u, rs in units.items()] + [total("course", rows)]
     if fmt == "markdown":
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         lines += ["| " + " | ".join(c.replace("|", "\\|") for c in row) + " |" for row in body]
