@@ -28,17 +28,20 @@ region (see :func:`trivial_line`).
 
 The modules: :mod:`~koopedu.course.markers` (the markers and :class:`ReleaseError`),
 :mod:`~koopedu.course.releasing` (one notebook, a folder), :mod:`~koopedu.course.grading`
-(hidden tests in a fresh kernel), :mod:`~koopedu.course.cli` (the command below). Every
-public name is importable from ``koopedu.course``.
+(hidden tests in a fresh kernel), :mod:`~koopedu.course.exercises` (the table of the
+masters' exercises), :mod:`~koopedu.course.cli` (the command below). Every public name is
+importable from ``koopedu.course``.
 
 Command line (console script ``koopedu``, or ``python -m koopedu.course``)::
 
     koopedu release [--source solutions] [--dest notebooks] [--check]
     koopedu grade notebooks/03_pendulum_prediction.ipynb [--master solutions/03_...]
     koopedu lab
+    koopedu exercises [--folder solutions] [--format text|markdown]
 """
 
 from .cli import _find_notebooks, main  # noqa: F401 - the lab's folder search, for tests
+from .exercises import ExerciseRow, exercise_table, format_table, proposed_points
 from .grading import GradeReport, grade
 from .markers import (
     BEGIN_HIDDEN,
@@ -73,5 +76,9 @@ __all__ = [
     "release",
     "notebook_text",
     "grade",
+    "ExerciseRow",
+    "exercise_table",
+    "format_table",
+    "proposed_points",
     "main",
 ]
