@@ -226,9 +226,14 @@ def welcome_wrapper(tmp_path_factory):
 
 
 def _rk4_row(report):
-    ids = [gid for gid, *_ in report.rows if "rk4" in gid]
-    assert len(ids) == 1, report.text()
-    return ids[0], rows(report)[ids[0]]
+    """The row of the check cell that follows the master's RK4 exercise."""
+    cells = nbformat.read(WELCOME, as_version=4).cells
+    start = next(i for i, c in enumerate(cells)
+                 if c.metadata.get("koopedu", {}).get("function") == "rk4_step")
+    gid = next(c.metadata["nbgrader"]["grade_id"] for c in cells[start + 1:]
+               if c.metadata.get("nbgrader", {}).get("grade")
+               and not c.metadata["nbgrader"].get("solution"))
+    return gid, rows(report)[gid]
 
 
 def test_unit00_wrapper_submission_is_graded_on_the_other_exercises(welcome_wrapper):
