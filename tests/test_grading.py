@@ -78,7 +78,10 @@ def master_nb():
                     check(CHECK_DOUBLE, "check_double"),
                     new_code_cell(USE),
                     exercise(TRIPLE, "ex_triple"),
-                    check(CHECK_TRIPLE, "check_triple", points=2))
+                    check(CHECK_TRIPLE, "check_triple", points=2),
+                    new_markdown_cell("Why does doubling commute with tripling?", metadata={
+                        "nbgrader": dict(SOLUTION, grade=True, points=2,
+                                         grade_id="written_why")}))
 
 
 def write(nb, path: Path) -> Path:
@@ -107,6 +110,8 @@ def master(tmp_path):
 def test_the_master_earns_full_marks_and_the_stub_none(tmp_path, master):
     full = grade(master, master)
     assert (full.score, full.max_score) == (3.0, 3.0), full.text()
+    assert full.manual == [("written_why", 2.0)]             # not auto-graded, not counted
+    assert "to grade by hand: written_why (2)" in full.text()
     stub = grade(write(release_notebook(master_nb()), tmp_path / "stub.ipynb"), master)
     assert stub.score == 0.0, stub.text()
     assert all("NotImplementedError" in why for _, _, why in rows(stub).values()), stub.text()

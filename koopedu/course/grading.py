@@ -28,11 +28,15 @@ class GradeReport:
         timeout, a dead kernel, or a missing cell.
     notes : list of str
         What happened to the run as a whole: cells that timed out, a kernel that died.
+    manual : list of (grade_id, points possible)
+        The master's answers graded by hand (nbgrader ``solution`` and ``grade``): not in
+        ``score`` or ``max_score``.
     """
 
     notebook: Path
     rows: list[tuple[str, float, float, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    manual: list[tuple[str, float]] = field(default_factory=list)
 
     @property
     def score(self) -> float:
@@ -51,6 +55,9 @@ class GradeReport:
                 line += f"  {err}"
             lines.append(line)
         lines.append(f"  {'total':<{width}}  {self.score:g}/{self.max_score:g}")
+        if self.manual:
+            lines.append("  to grade by hand: " + ", ".join(
+                f"{gid} ({possible:g})" for gid, possible in self.manual))
         lines += [f"  note: {n}" for n in self.notes]
         return "\n".join(lines)
 
@@ -113,6 +120,9 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
         if cell.get("cell_type") == "code":
             cell.outputs, cell.execution_count = [], None
     report = GradeReport(Path(submission))
+    report.manual = [(m["grade_id"], float(m.get("points", 0) or 0)) for c in master_nb.cells
+                     if (m := _nbgrader(c)).get("grade") and m.get("solution")
+                     and "grade_id" in m]
     timed_out: set[int] = set()
     died_at: int | None = None
     km = _current_env_kernel_manager()
