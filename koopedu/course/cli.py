@@ -5,6 +5,7 @@
     koopedu lab [--dir notebooks]
     koopedu doctor
     koopedu book [--notebooks notebooks] [--out book/_build] [--workers 2]
+    koopedu exercises [--folder solutions] [--format text|markdown]
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from .exercises import exercise_table, format_table
 from .grading import grade
 from .markers import MASTER_PATTERN, ReleaseError
 from .releasing import release
@@ -62,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default=None, help="build folder (default: book/_build)")
     b.add_argument("--workers", type=int, default=2, help="kernels at a time (2)")
     sub.add_parser("doctor", help="check Python, packages, solvers, kernel and widgets")
+    ex = sub.add_parser("exercises", help="print the table of the masters' exercises")
+    ex.add_argument("--folder", default="solutions", help="folder of masters (solutions)")
+    ex.add_argument("--format", default="text", choices=("text", "markdown"),
+                    help="text (default) or a markdown table")
     return p
 
 
@@ -99,6 +105,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .doctor import doctor
 
             return doctor()
+        if args.command == "exercises":
+            print(format_table(exercise_table(args.folder), args.format))
+            return 0
         if args.command == "lab":
             folder = _find_notebooks(args.dir)
             try:
