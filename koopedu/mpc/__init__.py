@@ -9,7 +9,7 @@ Every controller here follows one protocol (``reset``, ``control``, ``last``,
 :class:`MPCSolution` with the one function :func:`settle`.
 """
 
-from . import condense
+from . import condense, terminal
 from ._common import MPCFailure, MPCSolution, SolverResult, settle
 from .condense import prediction_matrices
 from .koopman import KoopmanMPC
@@ -17,5 +17,5 @@ from .nonlinear import NonlinearMPC
 from .problem import TrackingProblem
 from .sparse import SparseMPC
 
-__all__ = ["condense", "prediction_matrices", "KoopmanMPC", "MPCFailure", "MPCSolution",
+__all__ = ["condense", "terminal", "prediction_matrices", "KoopmanMPC", "MPCFailure", "MPCSolution",
            "NonlinearMPC", "SolverResult", "SparseMPC", "TrackingProblem", "settle"]

@@ -1,0 +1,94 @@
+"""Typical wrong answers to unit 06b's exercises (see ``tests/wrong_answers/__init__.py``)."""
+
+WRONG = {
+    "unit06b.augment_disturbance": {
+        "wrapper of the library's reference": '''
+def augment_disturbance(A, B):
+    return ke.estimation.augment_disturbance(A, B)
+''',
+        "the disturbance never reaches the state (zero top-right block)": '''
+def augment_disturbance(A, B):
+    N, m = B.shape
+    Aa = np.block([[A, np.zeros((N, m))], [np.zeros((m, N)), np.eye(m)]])
+    Ba = np.vstack([B, np.zeros((m, m))])
+    Ca = np.hstack([np.eye(N), np.zeros((N, m))])
+    return Aa, Ba, Ca
+''',
+        "the disturbance decays (zero instead of the identity)": '''
+def augment_disturbance(A, B):
+    N, m = B.shape
+    Aa = np.block([[A, B], [np.zeros((m, N)), np.zeros((m, m))]])
+    Ba = np.vstack([B, np.zeros((m, m))])
+    Ca = np.hstack([np.eye(N), np.zeros((N, m))])
+    return Aa, Ba, Ca
+''',
+        "the input also drives the disturbance": '''
+def augment_disturbance(A, B):
+    N, m = B.shape
+    Aa = np.block([[A, B], [np.zeros((m, N)), np.eye(m)]])
+    Ba = np.vstack([B, np.eye(m)])
+    Ca = np.hstack([np.eye(N), np.zeros((N, m))])
+    return Aa, Ba, Ca
+''',
+    },
+    "unit06b.kalman_gain": {
+        "wrapper of the library's reference": '''
+def kalman_gain(A, C, W, V):
+    return ke.estimation.kalman_gain(A, C, W, V)
+''',
+        "the control Riccati equation (no transposes)": '''
+import scipy.linalg
+def kalman_gain(A, C, W, V):
+    P = scipy.linalg.solve_discrete_are(A, C.T, W, V)
+    S = C @ P @ C.T + V
+    L = P @ C.T @ np.linalg.inv(S)
+    return L, P
+''',
+        "the predictor gain A P C^T S^-1 instead of the filter gain": '''
+import scipy.linalg
+def kalman_gain(A, C, W, V):
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, W, V)
+    S = C @ P @ C.T + V
+    L = A @ P @ C.T @ np.linalg.inv(S)
+    return L, P
+''',
+        "no inverse of the innovation covariance": '''
+import scipy.linalg
+def kalman_gain(A, C, W, V):
+    P = scipy.linalg.solve_discrete_are(A.T, C.T, W, V)
+    S = C @ P @ C.T + V
+    L = P @ C.T
+    return L, P
+''',
+    },
+    "unit06b.terminal_weight": {
+        "wrapper of the library's reference": '''
+def terminal_weight(A, B, Q, R):
+    return ke.mpc.terminal.terminal_weight(A, B, Q, R)
+''',
+        "the continuous-time Riccati equation": '''
+import scipy.linalg
+def terminal_weight(A, B, Q, R):
+    P = scipy.linalg.solve_continuous_are(A - np.eye(len(A)), B, Q, R)
+    S = R + B.T @ P @ B
+    K = np.linalg.solve(S, B.T @ P @ A)
+    return P, K
+''',
+        "the gain of the wrong sign": '''
+import scipy.linalg
+def terminal_weight(A, B, Q, R):
+    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+    S = R + B.T @ P @ B
+    K = -np.linalg.solve(S, B.T @ P @ A)
+    return P, K
+''',
+        "the gain without (R + B^T P B)^-1": '''
+import scipy.linalg
+def terminal_weight(A, B, Q, R):
+    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+    S = R + B.T @ P @ B
+    K = B.T @ P @ A
+    return P, K
+''',
+    },
+}
