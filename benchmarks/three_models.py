@@ -1,0 +1,82 @@
+"""The same dense QP with three models on one task: local linearization, Koopman (EDMD) and
+nonlinear MPC (IPOPT), in closed loop on the true plant (unit 06b).
+
+Run:  python benchmarks/three_models.py            (about a minute on 2 cores)
+      python benchmarks/three_models.py --quick    (one seed, for a smoke test)
+
+Task (Korda and Mezic, 2018, Section 8): the forced Van der Pol oscillator at dt = 0.025 s;
+x1 tracks a 0.6 square wave of period 3 s for 300 steps, |u| <= 1, Np = 40, Q = 1,
+R = 0.01, full feedback. Koopman model: EDMD with 50 thin-plate RBFs (centres uniform in
+[-1, 1]^2) plus the state, ridge 1e-8, fitted on 100 trajectories of 200 steps with inputs
+uniform in [-1, 1]; the seed draws the data and the centres. Linear model: the exact
+zero-order-hold discretization of the linearization at the origin (the same `KoopmanMPC`).
+Prints and writes benchmarks/results/three_models.md: per seed, RMSE of x1, overshoot past
+the reference amplitude, and the median time per step (ms) of each controller, and the
+ratios linear / Koopman RMSE, Koopman / nonlinear RMSE and nonlinear / Koopman time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+from pathlib import Path
+
+import numpy as np
+
+import koopedu as ke
+
+OUT = Path(__file__).resolve().parent / "results" / "three_models.md"
+
+
+def run_seed(seed: int) -> dict[str, tuple[float, float, float]]:
+    vdp, dt = ke.VanDerPol(), 0.025
+    rng = np.random.default_rng(seed)
+    data = ke.collect(vdp, rng.uniform(-1, 1, (2, 100)), rng.uniform(-1, 1, (1, 100, 200)), dt)
+    koopman = ke.edmd(data, ke.RBFLift(rng.uniform(-1, 1, (2, 50)), kind="thin_plate"),
+                      ridge=1e-8)
+    linear = ke.local_linearization(vdp, np.zeros(2), np.zeros(1), dt)
+    n_steps, Np = 300, 40
+    t = np.arange(n_steps + 1) * dt
+    y_ref = 0.6 * np.sign(np.sin(2 * np.pi * t / 3.0))[None, :]
+    kw = dict(Q=1.0, R=0.01, u_min=-1.0, u_max=1.0, output=[0])
+    controllers = {"linear": ke.KoopmanMPC(linear, Np, **kw),
+                   "Koopman": ke.KoopmanMPC(koopman, Np, **kw),
+                   "nonlinear": ke.NonlinearMPC(vdp, dt, Np, **kw)}
+    out = {}
+    for name, ctl in controllers.items():
+        run = ke.closed_loop(vdp, ctl, np.array([0.5, 0.0]), y_ref, n_steps, dt, progress=False)
+        out[name] = (ke.rmse(run.x[:1, 1:], y_ref[:, 1:]), float(np.max(np.abs(run.x[0])) - 0.6),
+                     1e3 * float(np.median(run.solve_times)))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one seed")
+    args = parser.parse_args()
+    seeds = [0] if args.quick else [0, 1, 2]
+    lines = ["# Three models, one QP (unit 06b)", "",
+             f"Machine: {platform.machine()}, {os.cpu_count()} cores, load average at start "
+             f"{os.getloadavg()[0]:.1f}. Van der Pol square wave, see benchmarks/three_models.py.",
+             "", "| seed | controller | RMSE x1 | overshoot | ms / step |", "|---|---|---|---|---|"]
+    ratios = []
+    for seed in seeds:
+        res = run_seed(seed)
+        for name, (err, over, ms) in res.items():
+            lines.append(f"| {seed} | {name} MPC | {err:.3f} | {over:.3f} | {ms:.3f} |")
+        ratios.append((res["linear"][0] / res["Koopman"][0], res["Koopman"][0] / res["nonlinear"][0],
+                       res["nonlinear"][2] / res["Koopman"][2]))
+    lines += ["", "| seed | linear / Koopman RMSE | Koopman / nonlinear RMSE | "
+              "nonlinear / Koopman time |", "|---|---|---|---|"]
+    lines += [f"| {s} | {a:.2f} | {b:.2f} | {c:.0f}x |" for s, (a, b, c) in zip(seeds, ratios,
+                                                                               strict=True)]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if not args.quick:
+        OUT.write_text(text, encoding="utf-8")
+        print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
