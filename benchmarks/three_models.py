@@ -10,9 +10,11 @@ R = 0.01, full feedback. Koopman model: EDMD with 50 thin-plate RBFs (centres un
 [-1, 1]^2) plus the state, ridge 1e-8, fitted on 100 trajectories of 200 steps with inputs
 uniform in [-1, 1]; the seed draws the data and the centres. Linear model: the exact
 zero-order-hold discretization of the linearization at the origin (the same `KoopmanMPC`).
-Prints and writes benchmarks/results/three_models.md: per seed, RMSE of x1, overshoot past
-the reference amplitude, and the median time per step (ms) of each controller, and the
-ratios linear / Koopman RMSE, Koopman / nonlinear RMSE and nonlinear / Koopman time.
+Prints and writes benchmarks/results/three_models.md: per seed, without a bound and with
+the soft bound |x1| <= 0.65, the RMSE of x1, the worst excess over the bound (the overshoot
+past the amplitude without one), the steps over it, and the median time per step (ms) of
+each controller; and the ratios linear / Koopman RMSE, Koopman / nonlinear RMSE and
+nonlinear / Koopman time of the unbounded task.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import koopedu as ke
 OUT = Path(__file__).resolve().parent / "results" / "three_models.md"
 
 
-def run_seed(seed: int) -> dict[str, tuple[float, float, float]]:
+def run_seed(seed: int, bound: float | None = None) -> dict[str, tuple[float, float, float, int]]:
     vdp, dt = ke.VanDerPol(), 0.025
     rng = np.random.default_rng(seed)
     data = ke.collect(vdp, rng.uniform(-1, 1, (2, 100)), rng.uniform(-1, 1, (1, 100, 200)), dt)
@@ -40,14 +42,17 @@ def run_seed(seed: int) -> dict[str, tuple[float, float, float]]:
     t = np.arange(n_steps + 1) * dt
     y_ref = 0.6 * np.sign(np.sin(2 * np.pi * t / 3.0))[None, :]
     kw = dict(Q=1.0, R=0.01, u_min=-1.0, u_max=1.0, output=[0])
+    if bound is not None:
+        kw.update(y_min=-bound, y_max=bound)          # soft bound on x1
     controllers = {"linear": ke.KoopmanMPC(linear, Np, **kw),
                    "Koopman": ke.KoopmanMPC(koopman, Np, **kw),
                    "nonlinear": ke.NonlinearMPC(vdp, dt, Np, **kw)}
     out = {}
     for name, ctl in controllers.items():
         run = ke.closed_loop(vdp, ctl, np.array([0.5, 0.0]), y_ref, n_steps, dt, progress=False)
-        out[name] = (ke.rmse(run.x[:1, 1:], y_ref[:, 1:]), float(np.max(np.abs(run.x[0])) - 0.6),
-                     1e3 * float(np.median(run.solve_times)))
+        excess = np.abs(run.x[0]) - (0.6 if bound is None else bound)
+        out[name] = (ke.rmse(run.x[:1, 1:], y_ref[:, 1:]), float(excess.max()),
+                     1e3 * float(np.median(run.solve_times)), int((excess > 1e-3).sum()))
     return out
 
 
@@ -59,12 +64,21 @@ def main() -> None:
     lines = ["# Three models, one QP (unit 06b)", "",
              f"Machine: {platform.machine()}, {os.cpu_count()} cores, load average at start "
              f"{os.getloadavg()[0]:.1f}. Van der Pol square wave, see benchmarks/three_models.py.",
-             "", "| seed | controller | RMSE x1 | overshoot | ms / step |", "|---|---|---|---|---|"]
+             "", "Without a bound, 'excess' is the overshoot past the amplitude 0.6; with the soft "
+             "bound |x1| <= 0.65 it is max |x1| - 0.65, and 'steps over' counts steps more "
+             "than 1e-3 past it.", "",
+             "| seed | bound | controller | RMSE x1 | excess | steps over | ms / step |",
+             "|---|---|---|---|---|---|---|"]
     ratios = []
     for seed in seeds:
-        res = run_seed(seed)
-        for name, (err, over, ms) in res.items():
-            lines.append(f"| {seed} | {name} MPC | {err:.3f} | {over:.3f} | {ms:.3f} |")
+        for bound in (None, 0.65):
+            res = run_seed(seed, bound)
+            for name, (err, over, ms, n_over) in res.items():
+                lines.append(f"| {seed} | {bound or 'none'} | {name} MPC | {err:.3f} | "
+                             f"{over:.3f} | {n_over} | {ms:.3f} |")
+            if bound is None:
+                free = res
+        res = free
         ratios.append((res["linear"][0] / res["Koopman"][0], res["Koopman"][0] / res["nonlinear"][0],
                        res["nonlinear"][2] / res["Koopman"][2]))
     lines += ["", "| seed | linear / Koopman RMSE | Koopman / nonlinear RMSE | "
