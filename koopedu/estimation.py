@@ -130,8 +130,9 @@ class OffsetFreeMPC:
 
     Parameters
     ----------
-    mpc : KoopmanMPC
-        Any controller with ``model`` (A, B, lift), ``control_from`` and input bounds.
+    mpc : KoopmanMPC or SparseMPC
+        Any linear-model controller with ``A``, ``B``, ``model``, ``initial_state``,
+        ``control_from``, ``u_min`` and ``u_max`` (not NonlinearMPC, whose model is the plant).
     w_z, w_d : float
         Process-noise variances of the lifted state and of the disturbance (a larger
         ``w_d`` estimates d faster and noisier).
@@ -144,6 +145,14 @@ class OffsetFreeMPC:
 
     def __init__(self, mpc, *, w_z: float = 1e-6, w_d: float = 1e-3, v: float = 1e-4,
                  augment=None, gain=None):
+        need = ("A", "B", "model", "initial_state", "control_from", "u_min", "u_max", "reset")
+        missing = [a for a in need if not hasattr(mpc, a)]
+        if missing:
+            raise ValueError(f"`mpc` must be a linear-model controller (KoopmanMPC, SparseMPC); "
+                             f"{type(mpc).__name__} has no {', '.join(missing)}")
+        for name, value in (("w_z", w_z), ("w_d", w_d), ("v", v)):
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"`{name}` must be a positive variance, got {value!r}")
         self.mpc = mpc
         self.model = mpc.model
         A, B = np.asarray(mpc.A, float), np.asarray(mpc.B, float)

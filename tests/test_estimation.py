@@ -56,7 +56,8 @@ def test_bad_shapes_are_refused():
         kalman_gain(np.ones((2, 3)), np.ones((1, 2)), np.eye(2), np.eye(1))
 
 
-def test_offset_free_loop_removes_the_offset_the_plain_loop_leaves():
+@pytest.mark.parametrize("controller", ["KoopmanMPC", "SparseMPC"])
+def test_offset_free_loop_removes_the_offset_the_plain_loop_leaves(controller):
     h, d = 0.1, 0.4
     plant = ke.ControlSystem(lambda x, u: ke.ops.vstack([x[1], -x[0] - 0.5 * x[1] + u[0] + d]),
                              n_states=2, n_inputs=1)
@@ -65,12 +66,22 @@ def test_offset_free_loop_removes_the_offset_the_plain_loop_leaves():
     model = ke.local_linearization(nominal, np.zeros(2), np.zeros(1), h)
     kw = dict(Q=1.0, R=0.1, u_min=-2, u_max=2, output=[0])
     ref = np.zeros((1, 1))
-    plain = ke.closed_loop(plant, ke.KoopmanMPC(model, 20, **kw), np.zeros(2), ref, 150, h,
+    cls = getattr(ke, controller)
+    plain = ke.closed_loop(plant, cls(model, 20, **kw), np.zeros(2), ref, 150, h,
                            progress=False)
-    free = ke.closed_loop(plant, OffsetFreeMPC(ke.KoopmanMPC(model, 20, **kw)), np.zeros(2),
+    free = ke.closed_loop(plant, OffsetFreeMPC(cls(model, 20, **kw)), np.zeros(2),
                           ref, 150, h, progress=False)
     assert abs(plain.x[0, -1]) > 0.1
     assert abs(free.x[0, -1]) < 1e-4
+
+
+def test_offset_free_refuses_a_nonlinear_controller_and_bad_variances():
+    vdp = ke.VanDerPol()
+    with pytest.raises(ValueError, match="mpc"):
+        OffsetFreeMPC(ke.NonlinearMPC(vdp, 0.1, 5, Q=1.0, R=0.1, output=[0]))
+    lin = ke.local_linearization(vdp, np.zeros(2), np.zeros(1), 0.1)
+    with pytest.raises(ValueError, match="w_d"):
+        OffsetFreeMPC(ke.KoopmanMPC(lin, 5, Q=1.0, R=0.1, output=[0]), w_d=0.0)
 
 
 def test_dare_matches_scipy_for_the_filter():
