@@ -4,7 +4,8 @@ nonlinear MPC (IPOPT), in closed loop on the true plant (unit 06b).
 Run:  python benchmarks/three_models.py            (about a minute on 2 cores)
       python benchmarks/three_models.py --quick    (one seed, for a smoke test)
 
-Task (Korda and Mezic, 2018, Section 8): the forced Van der Pol oscillator at dt = 0.025 s;
+Task: Korda and Mezic's (2018, Section 8) forced Van der Pol oscillator, sampled at
+dt = 0.025 s (they use 0.01 s);
 x1 tracks a 0.6 square wave of period 3 s for 300 steps, |u| <= 1, Np = 40, Q = 1,
 R = 0.01, full feedback. Koopman model: EDMD with 50 thin-plate RBFs (centres uniform in
 [-1, 1]^2) plus the state, ridge 1e-8, fitted on 100 trajectories of 200 steps with inputs
