@@ -8,10 +8,11 @@ import numpy as np
 
 from ..estimation import augment_disturbance as _augment
 from ..estimation import kalman_gain as _kalman_gain
+from ..mpc.terminal import ellipsoid_level as _ellipsoid_level
 from ..mpc.terminal import terminal_weight as _terminal_weight
 from ._core import CheckReport, run_check
 
-__all__ = ["augment_disturbance", "kalman_gain", "terminal_weight"]
+__all__ = ["augment_disturbance", "kalman_gain", "terminal_weight", "ellipsoid_level"]
 
 TOL = 1e-8
 
@@ -158,3 +159,57 @@ def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         one(case, A2, B2, np.eye(4), 0.5 * np.eye(2), "n=4, m=2")
 
     return run_check("terminal_weight", body, verbose=verbose, blocks="unit06b.terminal_weight")
+
+
+def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(P, K, x_max=..., u_max=...) -> c``: the largest level c such that the
+    ellipsoid x^T P x <= c keeps |x_j| <= x_max_j and |(K x)_i| <= u_max_i (inf = no bound).
+
+    Cases: returns a number; the double integrator's terminal set (x_max = [0.2, inf],
+    u_max = 1) equals koopedu's; tight (the worst point of the ellipsoid touches a bound)
+    and inside every bound; an n = 3, m = 2 case; doubling every bound quadruples c.
+    """
+    rng = np.random.default_rng(seed)
+
+    def worst(P, K, c, x_max, u_max):
+        """The largest ratio |a^T x| / b over the ellipsoid (1 = tight)."""
+        rows = np.vstack([np.eye(len(P)), K])
+        b = np.concatenate([np.broadcast_to(np.asarray(x_max, float), (len(P),)),
+                            np.broadcast_to(np.asarray(u_max, float), (K.shape[0],))])
+        Pinv = np.linalg.inv(P)
+        reach = np.sqrt(c * np.einsum("ij,jk,ik->i", rows, Pinv, rows))
+        return float(np.max(reach / b))
+
+    def body(case):
+        dt = 0.1
+        A = np.array([[1.0, dt], [0.0, 1.0]])
+        B = np.array([[0.5 * dt**2], [dt]])
+        P, K = _terminal_weight(A, B, np.diag([1.0, 0.1]), np.array([[0.1]]))
+        x_max, u_max = np.array([0.2, np.inf]), np.array([1.0])
+        c = fn(P.copy(), K.copy(), x_max=x_max.copy(), u_max=u_max.copy())
+        case("returns a number", np.ndim(c) == 0 and np.isfinite(float(c)),
+             f"got {np.asarray(c).shape} {type(c).__name__}",
+             "return the level c as one float; skip bounds that are inf", stop=True)
+        c = float(c)
+        want = _ellipsoid_level(P, K, x_max=x_max, u_max=u_max)
+        case("the double integrator's terminal set", abs(c - want) <= 1e-9 * want,
+             f"yours {c:.6g}, expected {want:.6g}",
+             "for a bound a^T x <= b the ellipsoid reaches sqrt(c a^T P^-1 a): use P's inverse "
+             "and square the bound")
+        ratio = worst(P, K, c, x_max, u_max)
+        case("tight and inside every bound", abs(ratio - 1) < 1e-9, f"worst reach / bound {ratio:.4g}",
+             "> 1: some bound is violated inside your set (did you include the input rows "
+             "K x?); < 1: the set is smaller than it could be")
+        G = rng.normal(size=(3, 3))
+        P3 = G @ G.T + 0.5 * np.eye(3)
+        K3 = rng.normal(size=(2, 3))
+        xm, um = rng.uniform(0.5, 2.0, 3), rng.uniform(0.5, 2.0, 2)
+        c3 = float(fn(P3.copy(), K3.copy(), x_max=xm.copy(), u_max=um.copy()))
+        w3 = _ellipsoid_level(P3, K3, x_max=xm, u_max=um)
+        case("n = 3, m = 2", abs(c3 - w3) <= 1e-9 * w3, f"yours {c3:.6g}, expected {w3:.6g}",
+             "one row per state bound and one per input bound (the rows of K)")
+        c6 = float(fn(P3.copy(), K3.copy(), x_max=2 * xm, u_max=2 * um))
+        case("doubling every bound quadruples c", abs(c6 - 4 * c3) <= 1e-9 * c6,
+             f"{c6:.6g} against 4 x {c3:.6g}", "c is quadratic in the bounds: b^2")
+
+    return run_check("ellipsoid_level", body, verbose=verbose, blocks="unit06b.ellipsoid_level")

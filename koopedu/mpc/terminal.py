@@ -62,6 +62,7 @@ def terminal_weight(A, B, Q, R):
     return 0.5 * (P + P.T), K
 
 
+@reference_for("unit06b.ellipsoid_level")
 def ellipsoid_level(P, K, *, x_max=None, u_max=None) -> float:
     """The largest c such that {x^T P x <= c} meets |x_j| <= x_max_j and |K x|_i <= u_max_i.
 

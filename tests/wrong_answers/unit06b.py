@@ -91,4 +91,40 @@ def terminal_weight(A, B, Q, R):
     return P, K
 ''',
     },
+    "unit06b.ellipsoid_level": {
+        "wrapper of the library's reference": '''
+def ellipsoid_level(P, K, x_max, u_max):
+    return ke.mpc.terminal.ellipsoid_level(P, K, x_max=x_max, u_max=u_max)
+''',
+        "P instead of its inverse": '''
+def ellipsoid_level(P, K, x_max, u_max):
+    P, K = np.asarray(P, float), np.asarray(K, float)
+    n = P.shape[0]
+    rows = np.vstack([np.eye(n), K])
+    b = np.concatenate([np.broadcast_to(x_max, (n,)), np.broadcast_to(u_max, (K.shape[0],))])
+    keep = np.isfinite(b)
+    spread = np.array([a @ P @ a for a in rows[keep]])
+    return float(np.min(b[keep] ** 2 / spread))
+''',
+        "the bound not squared": '''
+def ellipsoid_level(P, K, x_max, u_max):
+    P, K = np.asarray(P, float), np.asarray(K, float)
+    n = P.shape[0]
+    rows = np.vstack([np.eye(n), K])
+    b = np.concatenate([np.broadcast_to(x_max, (n,)), np.broadcast_to(u_max, (K.shape[0],))])
+    keep = np.isfinite(b)
+    Pinv = np.linalg.inv(P)
+    spread = np.array([a @ Pinv @ a for a in rows[keep]])
+    return float(np.min(b[keep] / spread))
+''',
+        "the input bound forgotten": '''
+def ellipsoid_level(P, K, x_max, u_max):
+    P = np.asarray(P, float)
+    b = np.broadcast_to(np.asarray(x_max, float), (P.shape[0],))
+    keep = np.isfinite(b)
+    Pinv = np.linalg.inv(P)
+    spread = np.diag(Pinv)[keep]
+    return float(np.min(b[keep] ** 2 / spread))
+''',
+    },
 }
