@@ -49,6 +49,14 @@ def augment_disturbance(A, B):
     Returns
     -------
     Aa : array (N + m, N + m); Ba : array (N + m, m); Ca : array (N, N + m)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> Aa, Ba, Ca = augment_disturbance(np.array([[0.9]]), np.array([[0.5]]))
+    >>> Aa
+    array([[0.9, 0.5],
+           [0. , 1. ]])
     """
     A = _square(A, "A")
     B = as_array(B, "B", ndim=2)

@@ -50,6 +50,13 @@ def terminal_weight(A, B, Q, R):
     Returns
     -------
     P : array (n, n), symmetric positive definite; K : array (m, n)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> P, K = terminal_weight(np.array([[1.0]]), np.array([[1.0]]), 1.0, 1.0)
+    >>> bool(np.isclose(P[0, 0], (1 + np.sqrt(5)) / 2)), bool(np.isclose(K[0, 0], P[0, 0] / (1 + P[0, 0])))
+    (True, True)
     """
     A = as_array(A, "A", ndim=2)
     B = as_array(B, "B", ndim=2)
@@ -74,6 +81,12 @@ def ellipsoid_level(P, K, *, x_max=None, u_max=None) -> float:
     P : array (n, n), positive definite; K : array (m, n)
     x_max : float or array (n,), optional (inf entries are ignored)
     u_max : float or array (m,), optional
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ellipsoid_level(np.diag([4.0, 1.0]), np.array([[1.0, 0.0]]), x_max=[1.0, 1.0], u_max=0.25)
+    0.25
     """
     P = as_array(P, "P", ndim=2)
     K = as_array(K, "K", ndim=2)
