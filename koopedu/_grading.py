@@ -61,28 +61,27 @@ def reference_for(*exercises: str) -> Callable[[Callable], Callable]:
         raise ValueError("reference_for() needs at least one exercise id")
 
     def decorate(obj):
+        # A reference of several exercises: stacking two guards would make the inner one
+        # see koopedu._grading as its caller and never refuse, so one guard holds all ids.
+        target = obj.__init__ if isinstance(obj, type) else obj
+        known = getattr(target, "__koopedu_reference__", ())
+        all_ids = tuple(dict.fromkeys(known + ids))
+        inner = target.__wrapped__ if known else target
         qualname = f"{obj.__module__}.{obj.__qualname__}"
         for e in ids:
-            _REGISTRY.setdefault(e, []).append(qualname)
-        if isinstance(obj, type):
-            init = obj.__init__
+            if qualname not in _REGISTRY.setdefault(e, []):
+                _REGISTRY[e].append(qualname)
 
-            @functools.wraps(init)
-            def guarded_init(self, *args, **kwargs):
-                if _ACTIVE:
-                    _refuse(ids, qualname, depth=2)
-                init(self, *args, **kwargs)
-
-            obj.__init__ = guarded_init
-            return obj
-
-        @functools.wraps(obj)
+        @functools.wraps(inner)
         def guarded(*args, **kwargs):
             if _ACTIVE:
-                _refuse(ids, qualname, depth=2)
-            return obj(*args, **kwargs)
+                _refuse(all_ids, qualname, depth=2)
+            return inner(*args, **kwargs)
 
-        guarded.__koopedu_reference__ = ids
+        guarded.__koopedu_reference__ = all_ids
+        if isinstance(obj, type):
+            obj.__init__ = guarded
+            return obj
         return guarded
 
     return decorate

@@ -180,12 +180,14 @@ def test_exploring_never_raises_an_assertion(path):
     number that leaves its band prints a note (``ke.checks.expect``)."""
     import ast
 
+    from IPython.core.inputtransformer2 import TransformerManager
+
     nb = nbformat.read(path, as_version=4)
     for i, cell in enumerate(nb.cells):
         if cell.cell_type != "code" or cell.metadata.get("nbgrader", {}).get("grade"):
             continue
-        source = "\n".join(line for line in cell.source.splitlines()
-                           if not line.lstrip().startswith(("%", "!")))
+        # IPython's own transformer turns magics (%timeit, !pip) into plain Python
+        source = TransformerManager().transform_cell(cell.source)
         tree = ast.parse(source)
         asserts = [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Assert)]
         assert not asserts, (f"{path.name} cell {i}: `assert` on line(s) {asserts}; use "

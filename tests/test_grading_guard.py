@@ -69,3 +69,27 @@ def test_registry_and_unwrap():
         reference_for("no_dot")
     with pytest.raises(ValueError, match="at least one"):
         reference_for()
+
+
+@reference_for("unitXX.first")
+@reference_for("unitXX.second")
+def shared(x):
+    return x + 1
+
+
+@reference_for("unitXX.cls_a")
+@reference_for("unitXX.cls_b")
+class SharedBox:
+    def __init__(self, v):
+        self.v = v
+
+
+def test_a_reference_of_two_exercises_is_refused_in_both():
+    """Stacked guards used to let the inner one see koopedu._grading as its caller."""
+    for exercise in ("unitXX.first", "unitXX.second"):
+        with blocked(exercise), pytest.raises(ReferenceBlocked, match=exercise):
+            shared(1)
+    for exercise in ("unitXX.cls_a", "unitXX.cls_b"):
+        with blocked(exercise), pytest.raises(ReferenceBlocked, match=exercise):
+            SharedBox(1)
+    assert shared(1) == 2 and SharedBox(3).v == 3 and unwrap(shared)(1) == 2
