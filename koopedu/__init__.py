@@ -58,11 +58,12 @@ __all__ = [
 
 __version__ = "0.1.0"
 
-_LAZY = ("checks", "plotting")
+_LAZY = ("checks", "plotting", "explore")
 
 
 def __getattr__(name: str):
-    """Import ``koopedu.plotting`` or ``koopedu.checks`` the first time it is used."""
+    """Import ``koopedu.plotting``, ``koopedu.checks`` or ``koopedu.explore`` the first time it
+    is used."""
     if name in _LAZY:
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

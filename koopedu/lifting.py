@@ -22,6 +22,7 @@ from itertools import combinations_with_replacement
 
 import numpy as np
 
+from ._grading import reference_for
 from ._random import rng_from
 from ._validation import ShapeError, as_array, check_choice, check_int, check_positive
 
@@ -70,6 +71,7 @@ class RBFKind:
     parameter: str
     function: Callable[[np.ndarray, float, float], np.ndarray]
 
+    @reference_for("unit03.rbf_polyharmonic", "unit03.rbf_lift")
     def __call__(self, r2, eps: float = 1.0, k: float = 3.0) -> np.ndarray:
         return self.function(np.asarray(r2, dtype=float), eps, k)
 
@@ -228,6 +230,7 @@ class IdentityLift(Lift):
         return f"IdentityLift(n_states={self.n_states}, constant={self.constant})"
 
 
+@reference_for("unit03.rbf_lift")
 class RBFLift(Lift):
     """Radial basis function lift psi(x) = [x; phi(||x - c_1||^2); ...; phi(||x - c_Nc||^2)].
 
@@ -316,6 +319,7 @@ class RBFLift(Lift):
                 f"n_lift={self.n_lift})")
 
 
+@reference_for("unit03.trig_features")
 class TrigLift(Lift):
     """Trigonometric embedding of angles: features sin(x_i), cos(x_i) for i in ``angles``.
 

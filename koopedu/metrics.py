@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._grading import reference_for
 from ._validation import ShapeError, as_array
 
 __all__ = ["rmse", "rrmse"]
@@ -17,6 +18,7 @@ def _pair(pred, true):
     return pred, true
 
 
+@reference_for("unit03.rmse_per_state")
 def rmse(pred, true, *, per_state: bool = False):
     """Root mean square error (3.1): sqrt( sum_k ||x_pred(k) - x_true(k)||^2 / N ).
 

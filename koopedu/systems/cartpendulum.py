@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._grading import reference_for
 from .._validation import as_array, check_choice, check_nonnegative, check_positive
 from . import ops
 from .base import ControlSystem
@@ -135,6 +136,31 @@ class CartPendulum(ControlSystem):
         xdd = (p.G * u[0] - p.mu * x[1] - p.m * p.l * x[3] * x[3] * s - p.m * p.g * c * s) / D
         thdd = ((p.M + p.m) * p.g * s + p.mu * c * x[1] - p.m * p.l * x[3] * x[3] * s * c) / (p.l * D)
         return ops.vstack([x[1], xdd, x[3], thdd])
+
+    @reference_for("unit03.conserved_momentum")
+    def conserved_momentum(self, x) -> np.ndarray:
+        """The quantity the horizontal force balance conserves when u = 0 (kg m/s):
+
+        p = mu x + (M+m) x_dot + m l cos(theta) theta_dot
+
+        The horizontal momentum of cart and bob is (M+m) x_dot + m l cos(theta) theta_dot
+        (bob at x + l sin(theta)); its rate is the net horizontal force G u - mu x_dot
+        (2.47), so with u = 0 it changes by -mu x_dot, and adding mu x makes p constant.
+        It is a Koopman eigenfunction of the unforced pendulum with eigenvalue 1.
+
+        Parameters
+        ----------
+        x : array, shape (4,) or (4, T)
+
+        Returns
+        -------
+        array, shape () or (T,)
+        """
+        x = as_array(x, "x", ndim=(1, 2))
+        if x.shape[0] != 4:
+            raise ValueError(f"`x` must have 4 rows, found shape {x.shape}")
+        p = self.params
+        return p.mu * x[0] + (p.M + p.m) * x[1] + p.m * p.l * np.cos(x[2]) * x[3]
 
     def energy(self, x) -> np.ndarray:
         """Mechanical energy (J), conserved when mu = 0 and u = 0:

@@ -1,0 +1,65 @@
+"""The prediction explorer's computation (koopedu.explore.prediction)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu.explore import prediction as ex
+
+
+def test_default_agrees_with_a_direct_fit():
+    """The explorer's numbers are those of pendulum_model + free_run_errors on its data."""
+    res = ex.prediction_result()
+    data, x0s, Us, X_true = ex._problem()
+    model = ke.experiments.pendulum_model("inverse_quadratic", 100, 1.0, 1e-8, seed=0, data=data)
+    errs = ke.experiments.free_run_errors(model, ke.CartPendulum(), x0s, Us)
+    assert res.rrmse == pytest.approx(errs.mean_rrmse, rel=1e-9)
+    assert np.allclose(res.rmse, errs.mean_rmse, rtol=1e-9)
+    assert np.allclose(np.sort(np.abs(res.eigvals)), np.sort(np.abs(model.eigvals)), atol=1e-9)
+    assert res.eigvals.shape == (104,) and res.x_pred.shape == (4, ex.N_STEPS + 1)
+    assert res.n_diverged == 0 and 0.99 < res.spectral_radius < 1.01
+    assert np.array_equal(res.x_pred[:, 0], res.x_true[:, 0])     # z0 = psi(x0), C = [I 0]
+
+
+def test_cached_and_settings_differ():
+    a = ex.prediction_result("gauss", 2.0, 20)
+    assert ex.prediction_result("gauss", 2, 20) is a                  # cached, int == float
+    b = ex.prediction_result("gauss", 0.5, 20)
+    assert b.rrmse != a.rrmse and b.eps == 0.5 and b.eigvals.shape == (24,)
+
+
+def test_no_ridge_on_splines_can_warn_but_never_raises():
+    res = ex.prediction_result("polyharmonic", ridge=0.0, n_centers=10)
+    assert isinstance(res.spectral_warning, bool) and res.eigvals.shape == (14,)
+
+
+@pytest.mark.parametrize("kwargs, name", [({"kind": "gaus"}, "kind"), ({"eps": 0.0}, "eps"),
+                                          ({"n_centers": 0}, "n_centers"),
+                                          ({"n_centers": 5000}, "n_centers"),
+                                          ({"ridge": -1.0}, "ridge")])
+def test_bad_settings_name_the_argument(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        ex.prediction_result(**kwargs)
+
+
+def test_static_figure_and_widget():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = ex.plot_prediction(ex.prediction_result())
+    assert len(fig.axes) == 3
+    plt.close(fig)
+    with pytest.raises(ValueError, match="result"):
+        ex.plot_prediction(None)
+    assert ke.explore.widgets_available() is False        # no kernel under pytest
+    assert ex.show_explorer() is None
+    pytest.importorskip("ipywidgets")
+    ui = ex.prediction_explorer()
+    kind, eps = ui.children[0].children
+    n, ridge = ui.children[1].children
+    assert kind.value == "inverse_quadratic" and n.value == 100 and ridge.value == 1e-8
+    n.value = 20                                           # the callback refits and redraws
+    plt.close("all")
