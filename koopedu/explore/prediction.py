@@ -4,10 +4,11 @@ free-run error and the eigenvalues of the fitted predictor (thesis 3.3, Tables 3
 :func:`prediction_result` fits the inverse-pendulum predictor of
 :func:`koopedu.experiments.pendulum_model` for one setting and free-runs it on a fixed
 test set; :func:`plot_prediction` draws the result; :func:`prediction_explorer` builds the
-ipywidgets UI around them. To answer within about a second, the fit uses a **subsample**
-of the unit's training data (``pendulum_data(n_traj=N_TRAJ, seed=0)``: 10 trajectories of
-the recipe (3.3)-(3.4) instead of 20, 1e4 samples) and the test set is 20 initial states of
-``pendulum_test_set(seed=1)`` over 3 s; every setting is cached.
+ipywidgets UI around them. The fit uses the unit's training data
+(``pendulum_data(n_traj=N_TRAJ, seed=0)``, 20 x 1000 samples); to answer well within a
+second the test set is smaller than the tables': the first ``N_TEST`` = 20 initial states of
+``pendulum_test_set(seed=1)`` over 3 s. One setting takes about 0.1 s of CPU with one BLAS
+thread (0.2 s for 200 RBFs); every setting is cached.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from ._widgets import widgets_available
 __all__ = ["PredictionResult", "prediction_result", "plot_prediction", "prediction_explorer",
            "show_explorer", "N_TRAJ", "N_TEST", "N_STEPS"]
 
-N_TRAJ = 10      # training trajectories (of 20) used by the explorer's fits
+N_TRAJ = 20      # training trajectories (the unit's data set)
 N_TEST = 20      # test initial states
 N_STEPS = 300    # free-run length, steps of 0.01 s (3 s, as Table 3.3)
 DT = 0.01
