@@ -69,8 +69,8 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("r_s = 0 gives 0 (finite)", finite and out[0] == 0.0 and out[1] == 0.0,
              f"phi(0) = {out[0]:.3g} (the limit of r^k log r is 0)",
              "log(0) = -inf and 0 * -inf = nan: compute the log only where r2 > 0 "
-             "(np.where alone is not enough, it still evaluates log(0)), e.g. with "
-             "np.log(r2, out=np.zeros_like(r2), where=r2 > 0)")
+             "(np.where alone is not enough, it still evaluates log(0)); see the out= and "
+             "where= arguments of np.log")
         case("no RuntimeWarning at r_s = 0", not runtime,
              "no warnings" if not runtime else f"numpy warned: {runtime[0].message}",
              "do not evaluate log(0) at all; mask before taking the log")
@@ -141,7 +141,7 @@ def trig_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         ok = F2.shape == (4, 25) and float(np.max(np.abs(F2 - TrigLift(4, [0, 2]).features(X)))) <= 1e-14
         case("two angles: sines first, then cosines", ok,
              f"angles [0, 2] gave shape {F2.shape}",
-             "stack np.sin(X[angles]) on top of np.cos(X[angles])")
+             "all the sine rows first, then all the cosine rows, in the order of `angles`")
         Xw = X.copy()
         Xw[2] += 2 * np.pi
         err3 = float(np.max(np.abs(np.asarray(fn(Xw, [2]), dtype=float) - F)))
@@ -197,18 +197,18 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
         took = (time.perf_counter() - t0) * 10
         case(f"vectorized ({n_big // 10} samples, 100 centres)", took < 2.0,
              f"about {took:.1f} s for {n_big} samples (< 2 s)",
-             "compute all squared distances at once with broadcasting, "
-             "X[:, None, :] - centers[:, :, None], or with ||x||^2 - 2 c.x + ||c||^2; "
-             "no Python loop over samples", stop=True)
+             "compute all squared distances at once with numpy broadcasting (new axes that "
+             "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
+             "loop over samples", stop=True)
         Xb = rng.normal(size=(4, n_big))
         t0 = time.perf_counter()
         Zb = np.asarray(fn(Xb, Cb, 1.0), dtype=float)
         took = time.perf_counter() - t0
         okb = Zb.shape == (104, n_big) and took < 2.0
         case(f"vectorized ({n_big} samples, 100 centres)", okb, f"{took:.2f} s (< 2 s)",
-             "compute all squared distances at once with broadcasting, "
-             "X[:, None, :] - centers[:, :, None], or with ||x||^2 - 2 c.x + ||c||^2; "
-             "no Python loop over samples")
+             "compute all squared distances at once with numpy broadcasting (new axes that "
+             "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
+             "loop over samples")
 
     return run_check("rbf_lift", body, verbose=verbose, blocks="unit03.rbf_lift")
 
