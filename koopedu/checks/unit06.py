@@ -1,24 +1,26 @@
 """Checks for unit 06 (closed-loop MPC): the receding-horizon loop with the thesis's
-re-initialization rule (Algorithm 1, 3.5-3.6), and the controller's belief error.
+re-initialization rule (Algorithm 1, 3.5-3.6), and the belief the controller plans from
+when it is re-initialized from the plant only now and then.
 
-The loop check uses a small nonlinear plant (a damped pendulum, 2 states) controlled by a
+Both checks use a small nonlinear plant (a damped pendulum, 2 states) controlled by a
 Koopman MPC whose predictor is the plant's local linearization at rest, so the
 controller's own prediction drifts from the plant and the three modes give different
-runs; the learner's loop must reproduce :func:`koopedu.closed_loop` in each.
+runs; the learner's functions must reproduce :func:`koopedu.closed_loop` and
+:func:`koopedu.belief.belief` in each.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..belief import belief as _belief
 from ..edmd import local_linearization
 from ..loop import closed_loop
-from ..metrics import rmse
 from ..mpc import KoopmanMPC
 from ..systems import ControlSystem, ops
 from ._core import CheckReport, run_check
 
-__all__ = ["receding_horizon_loop", "belief_gap", "loop_problem"]
+__all__ = ["receding_horizon_loop", "reinit_belief", "loop_problem"]
 
 TOL = 1e-7
 
@@ -28,29 +30,30 @@ def _pendulum(x, u):
 
 
 def loop_problem(horizon: int = 8):
-    """(plant, controller, x0, y_ref, dt) of the loop check: a damped pendulum from 1.8 rad,
+    """(plant, controller, x0, y_ref, dt) of the loop checks: a damped pendulum from 1.8 rad,
     a linear-predictor MPC (local linearization at rest) tracking a step of its angle."""
     dt = 0.05
     plant = ControlSystem(_pendulum, n_states=2, n_inputs=1, name="DampedPendulum")
     model = local_linearization(plant, np.zeros(2), np.zeros(1), dt)
-    ctrl = KoopmanMPC(model, horizon=horizon, Q=10.0, R=0.05, u_min=-1.0, u_max=1.0,
+    ctrl = KoopmanMPC(model, horizon=int(horizon), Q=10.0, R=0.05, u_min=-1.0, u_max=1.0,
                       output=[0])
     y_ref = np.where(np.arange(40) < 20, 0.5, -0.3)[None, :]
     return plant, ctrl, np.array([1.8, 0.0]), y_ref, dt
 
 
-def receding_horizon_loop(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+def receding_horizon_loop(fn, *, verbose: bool = True, seed: int = 0, horizon: int = 8,
+                          period: int = 7) -> CheckReport:
     """Check ``fn(system, controller, x0, y_ref, n_steps, dt, reinit_every) -> (X, U)``
     against :func:`koopedu.closed_loop` (X (n, n_steps+1), U (m, n_steps)).
 
     Cases: shapes; full feedback (``reinit_every=1``); never re-initialized (``None``, the
-    thesis's open loop 3.5); every 7 steps (the 3.6 rule at another period); each within
-    1e-7 of koopedu's run.
+    thesis's open loop 3.5); every ``period`` steps (the 3.6 rule at another period); each
+    within 1e-7 of koopedu's run on :func:`loop_problem` (``horizon``).
     """
     del seed  # deterministic problem
 
     def body(case):
-        plant, ctrl, x0, y_ref, dt = loop_problem()
+        plant, ctrl, x0, y_ref, dt = loop_problem(horizon)
         n_steps = 30
         ctrl.reset()
         out = fn(plant, ctrl, x0.copy(), y_ref.copy(), n_steps, dt, 1)
@@ -66,12 +69,12 @@ def receding_horizon_loop(fn, *, verbose: bool = True, seed: int = 0) -> CheckRe
             1: "Algorithm 1: z = controller.initial_state(x_k) at every step",
             None: "open loop (3.5): initial_state(x_0) once, then z = "
                   "controller.predict_state(z, u) after every step; never measure again",
-            7: "re-initialize when k % reinit_every == 0 (k = 0, 7, 14, ...), and predict with "
-               "the controller's model in between",
+            period: f"re-initialize when k % reinit_every == 0 (k = 0, {period}, {2 * period}, "
+                    "...), and predict with the controller's model in between",
         }
         for mode, label in [(1, "full feedback (reinit_every=1)"),
                             (None, "never re-initialized (reinit_every=None, 3.5)"),
-                            (7, "re-initialized every 7 steps (the 3.6 rule)")]:
+                            (period, f"re-initialized every {period} steps (the 3.6 rule)")]:
             ctrl.reset()
             ref_run = closed_loop(plant, ctrl, x0, y_ref, n_steps, dt, reinit_every=mode,
                                   progress=False)
@@ -86,33 +89,49 @@ def receding_horizon_loop(fn, *, verbose: bool = True, seed: int = 0) -> CheckRe
                  f"(tolerance {TOL:g})", hints[mode] + "; the reference window is "
                  "ke.loop.reference_window(y_ref, k, controller.horizon)")
 
-    return run_check("receding_horizon_loop", body, verbose=verbose)
+    return run_check("receding_horizon_loop", body, verbose=verbose,
+                     blocks="unit06.receding_horizon_loop")
 
 
-def belief_gap(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
-    """Check ``fn(run) -> float``: the RMSE (3.1) between what the controller believes the
-    tracked outputs are (``run.y_model``, C z) and what the plant's outputs are (``run.y``).
+def reinit_belief(fn, *, verbose: bool = True, seed: int = 0, period: int = 7
+                  ) -> CheckReport:
+    """Check ``fn(controller, X, U, reinit_every) -> Y`` (p, T): the outputs y_k = C s_k the
+    controller planned from along a run with states X (n, T+1) and inputs U (m, T), where
+    s_k = psi(x_k) at the re-initialization steps (k = 0 and, for a period P, k = P, 2P,
+    ...; every k for P = 1; only k = 0 for None) and s_k = A s_{k-1} + B u_{k-1} otherwise.
 
-    Cases: equals ``koopedu.rmse(run.y_model, run.y)`` within 1e-10 (relative) on the
-    open-loop and re-initialized runs of the loop check's problem; zero under full feedback
-    with an exact lift (the identity).
+    Cases: shape; equal within 1e-10 to ``run.y_model`` of :func:`koopedu.closed_loop` (and
+    to :func:`koopedu.belief.belief`) for ``reinit_every`` = ``period``, None and 1 on
+    :func:`loop_problem`, and for a period that does not divide the run.
     """
     del seed
 
     def body(case):
         plant, ctrl, x0, y_ref, dt = loop_problem()
-        for mode, label in [(None, "open-loop run"), (7, "re-initialized run")]:
+        n_steps = 30
+        hints = {
+            period: f"set s = controller.initial_state(X[:, k]) when k % reinit_every == 0 "
+                    f"(k = 0, {period}, {2 * period}, ...), from the state measured at that "
+                    "same step; in between s = controller.predict_state(s, U[:, k - 1])",
+            None: "reinit_every=None: only k = 0 is measured (the open loop 3.5)",
+            1: "reinit_every=1: every step is measured, so y_k is the plant's own output",
+            11: "the period need not divide the run: k = 0, 11, 22",
+        }
+        first = True
+        for mode in (period, None, 1, 11):
             ctrl.reset()
-            run = closed_loop(plant, ctrl, x0, y_ref, 30, dt, reinit_every=mode, progress=False)
-            got = float(fn(run))
-            want = rmse(run.y_model, run.y)
-            case(label, abs(got - want) <= 1e-10 * max(1.0, want),
-                 f"yours {got:.6g}, expected {want:.6g}",
-                 "sqrt of the mean over time of (run.y_model - run.y)^2; run.y = run.x[run.output]")
-        ctrl.reset()
-        run = closed_loop(plant, ctrl, x0, y_ref, 30, dt, reinit_every=1, progress=False)
-        got = float(fn(run))
-        case("full feedback, exact lift: no gap", abs(got) <= 1e-12, f"got {got:.2g}",
-             "with z = psi(x_k) at every step the belief C z is the measured output")
+            run = closed_loop(plant, ctrl, x0, y_ref, n_steps, dt, reinit_every=mode,
+                              progress=False)
+            Y = np.asarray(fn(ctrl, run.x.copy(), run.u.copy(), mode), dtype=float)
+            want = run.y_model[:, :n_steps]
+            if first:
+                case("shape (p, T)", Y.shape == want.shape, f"found {Y.shape}, want {want.shape}",
+                     "one column per step k = 0 ... T-1, one row per tracked output "
+                     "(controller.output_of(s))", stop=True)
+                first = False
+            err = float(np.max(np.abs(Y - want))) if Y.shape == want.shape else np.inf
+            lib = float(np.max(np.abs(want - _belief(ctrl, run.x, run.u, mode))))
+            case(f"reinit_every={mode}", err <= 1e-10 and lib <= 1e-10,
+                 f"max difference from the run's y_model {err:.1e}", hints[mode])
 
-    return run_check("belief_gap", body, verbose=verbose)
+    return run_check("reinit_belief", body, verbose=verbose, blocks="unit06.reinit_belief")

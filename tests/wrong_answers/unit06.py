@@ -1,0 +1,57 @@
+"""Typical wrong answers to unit 06's exercises (see ``tests/wrong_answers/__init__.py``)."""
+
+_LOOP = '''
+def receding_horizon_loop(system, controller, x0, y_ref, n_steps, dt, reinit_every):
+    x = np.asarray(x0, dtype=float)
+    X, U, s = [x], [], None
+    for k in range(n_steps):
+        if {condition}:
+            s = controller.initial_state(x)
+        u = controller.control_from(s, ke.loop.reference_window(y_ref, k, controller.horizon))
+        x = system.step(x, u, dt)
+        s = controller.predict_state(s, u)
+        X.append(x)
+        U.append(u)
+    return np.array(X).T, np.array(U).T
+'''
+
+_BELIEF = '''
+def reinit_belief(controller, X, U, reinit_every):
+    Y, s = [], None
+    for k in range(U.shape[1]):
+        if {condition}:
+            s = controller.initial_state(X[:, {column}])
+        else:
+            s = controller.predict_state(s, U[:, k - 1])
+        Y.append(controller.output_of(s))
+    return np.array(Y).T
+'''
+
+WRONG = {
+    "unit06.receding_horizon_loop": {
+        "never re-initialized after k = 0 (the period ignored)": _LOOP.format(
+            condition="s is None"),
+        "re-initialized one step late (k % reinit_every == 1)": _LOOP.format(
+            condition="s is None or (reinit_every and k % reinit_every == 1 % reinit_every)"),
+        "re-lifted at every step whatever the rule": _LOOP.format(condition="True"),
+        "wrapper of the library's reference": '''
+def receding_horizon_loop(system, controller, x0, y_ref, n_steps, dt, reinit_every):
+    run = ke.closed_loop(system, controller, x0, y_ref, n_steps, dt, reinit_every=reinit_every,
+                         progress=False)
+    return run.x, run.u
+''',
+    },
+    "unit06.reinit_belief": {
+        "re-initialized from the next state x_{k+1}": _BELIEF.format(
+            condition="k == 0 or (reinit_every and k % reinit_every == 0)", column="k + 1"),
+        "the period ignored (never re-initialized after k = 0)": _BELIEF.format(
+            condition="k == 0", column="k"),
+        "re-initialized one step late (k % reinit_every == 1)": _BELIEF.format(
+            condition="k == 0 or (reinit_every and k % reinit_every == 1 % reinit_every)",
+            column="k"),
+        "wrapper of the library's reference": '''
+def reinit_belief(controller, X, U, reinit_every):
+    return ke.belief.belief(controller, X, U, reinit_every)
+''',
+    },
+}
