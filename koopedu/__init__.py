@@ -10,7 +10,7 @@ checks) are loaded on first use, so ``import koopedu`` imports neither them nor 
 
 import importlib
 
-from . import belief, experiments, landing, mpc, signals
+from . import belief, experiments, explore, landing, mpc, signals
 from ._validation import ShapeError
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
@@ -42,7 +42,7 @@ from .systems import (
 __all__ = [
     # modules: signals, the control layer, landing, the course's checks and figures, and
     # unit 03's pendulum experiment (reused by units 04-06)
-    "signals", "mpc", "landing", "belief", "checks", "plotting", "experiments", "ops",
+    "signals", "mpc", "landing", "belief", "explore", "checks", "plotting", "experiments", "ops",
     # systems
     "ControlSystem", "CartPendulum", "PendulumParams", "VanDerPol", "SlowManifold",
     "LanderParams", "VerticalLander", "PlanarLander",
