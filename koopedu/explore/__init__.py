@@ -3,11 +3,16 @@
 Each explorer is a library function (tested in pytest) plus a small ipywidgets UI; a
 notebook always draws the static figure of the default setting and shows the widget in
 addition where a widget frontend is running (:func:`widgets_available`).
+
+- :mod:`koopedu.explore.prediction`: the RBF kind, width, count and ridge against the
+  free-run error and the eigenvalues (unit 03);
+- :mod:`koopedu.explore.control`: Koopman MPC's horizon, weights and bounds against
+  closed-loop tracking and time per step (units 05-06).
 """
 
 from __future__ import annotations
 
-from . import prediction
+from . import control, prediction
 from ._widgets import widgets_available
 
-__all__ = ["prediction", "widgets_available"]
+__all__ = ["control", "prediction", "widgets_available"]
