@@ -10,9 +10,11 @@ checks) are loaded on first use, so ``import koopedu`` imports neither them nor 
 
 import importlib
 
-from . import experiments, landing, mpc, signals
+from . import experiments, landing, mpc, signals, validation
 from ._validation import ShapeError
 from .data import Snapshots, collect
+from .delay import delay_snapshots, hankel
+from .dmd import DMDResult, dmd
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
 from .lifting import (
     RBF_TABLE,
@@ -50,6 +52,8 @@ __all__ = [
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
     "SpectralWarning", "local_linearization", "rmse", "rrmse",
+    # DMD, delay embeddings, noise and validation (unit 01b)
+    "dmd", "DMDResult", "hankel", "delay_snapshots", "validation",
     # control
     "KoopmanMPC", "SparseMPC", "NonlinearMPC", "MPCSolution", "MPCFailure", "closed_loop", "Run",
     # errors

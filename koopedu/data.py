@@ -79,7 +79,7 @@ class Snapshots:
         return np.concatenate([Xt, last], axis=2)
 
 
-def collect(system, x0s, Us, dt: float) -> Snapshots:
+def collect(system, x0s, Us, dt: float, *, noise=0.0, seed=None) -> Snapshots:
     """Simulate K trajectories at once and arrange them as snapshots (2.30), (3.4).
 
     Parameters
@@ -93,6 +93,12 @@ def collect(system, x0s, Us, dt: float) -> Snapshots:
         Inputs per trajectory and step.
     dt : float
         Sampling time, s.
+    noise : float or array of shape (n,)
+        Standard deviation of additive Gaussian measurement noise on the states (their
+        units), drawn once per sampled state, so that within a trajectory the noisy
+        successor of a sample is the next noisy sample. 0 (default) is noise-free.
+    seed : int or numpy.random.Generator, optional
+        Seed of the noise.
 
     Returns
     -------
@@ -125,6 +131,9 @@ def collect(system, x0s, Us, dt: float) -> Snapshots:
     if not np.all(np.isfinite(Xtraj)):
         raise ValueError("the simulation diverged (NaN or inf in the states); reduce `dt` or "
                          "the input amplitude")
+    if np.any(np.asarray(noise) != 0):
+        from .validation import add_noise
+        Xtraj = add_noise(Xtraj, noise, seed=seed)
     X = Xtraj[:, :, :-1].reshape(n, K * T)
     Y = Xtraj[:, :, 1:].reshape(n, K * T)
     return Snapshots(X, Y, Us.reshape(m, K * T), dt=dt, n_traj=K, n_steps=T)

@@ -105,6 +105,30 @@ class KoopmanPredictor:
         ev = np.linalg.eigvals(self.A)
         return ev[np.argsort(-np.abs(ev))]
 
+    def eigenfunctions(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Approximate Koopman eigenfunctions phi_i(x) = w_i^H psi(x) at the columns of X.
+
+        w_i are the left eigenvectors of A (w_i^H A = lambda_i w_i^H), so along the
+        predictor phi_i(z+) = lambda_i phi_i(z) (Williams, Kevrekidis and Rowley 2015,
+        eq. (15)); each w_i has unit 2-norm.
+
+        Parameters
+        ----------
+        X : array, shape (n, K) or (n,)
+
+        Returns
+        -------
+        eigvals : array, shape (N,), complex
+            Sorted by decreasing modulus, as :attr:`eigvals`.
+        Phi : array, shape (N, K) or (N,), complex
+            Row i is phi_i at the columns of X.
+        """
+        lam, Wl = scipy.linalg.eig(self.A, left=True, right=False)
+        order = np.argsort(-np.abs(lam), kind="stable")
+        lam, Wl = lam[order], Wl[:, order]
+        Wl = Wl / np.linalg.norm(Wl, axis=0)
+        return lam, Wl.conj().T @ self.lift(as_array(X, "X", ndim=(1, 2)))
+
     @property
     def spectral_radius(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.A))))

@@ -1,0 +1,159 @@
+"""Noise and validation: measurement noise, a split by trajectory, and a cross-validated
+choice of the lift's size, width and ridge.
+
+Snapshots along one trajectory are strongly correlated, so a model is validated on whole
+trajectories it has not seen (a random split of the snapshots leaks the held-out
+trajectories into the fit). :func:`trajectory_folds` splits the trajectories into
+contiguous folds, :func:`cv_error` fits on all folds but one and scores the free run on
+the held-out one, and :func:`cross_validate` runs a grid of RBF lifts on standardized
+states and returns a table of the scores.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ._grading import reference_for
+from ._random import rng_from
+from ._validation import ShapeError, as_array, check_int, check_nonnegative
+from .data import Snapshots
+
+__all__ = ["add_noise", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
+           "cross_validate"]
+
+
+def add_noise(X, sigma: float, *, seed=None) -> np.ndarray:
+    """X + sigma * e with e standard normal (seeded): additive measurement noise.
+
+    ``sigma`` is a scalar or one standard deviation per row (state), in the states' units.
+    """
+    X = as_array(X, "X")
+    sigma = np.asarray(sigma, dtype=float)
+    if np.any(sigma < 0) or not np.all(np.isfinite(sigma)):
+        raise ValueError(f"`sigma` must be finite and >= 0, got {sigma}")
+    if sigma.ndim == 1:
+        if sigma.shape[0] != X.shape[0]:
+            raise ShapeError(f"`sigma` must have one entry per row of X ({X.shape[0]})")
+        sigma = sigma.reshape((-1,) + (1,) * (X.ndim - 1))
+    return X + sigma * rng_from(seed).standard_normal(X.shape)
+
+
+def trajectory_folds(n_traj: int, n_folds: int) -> list[np.ndarray]:
+    """The held-out trajectory indices of each fold: ``np.array_split(arange(n_traj),
+    n_folds)`` (contiguous, sizes differing by at most one)."""
+    n_traj = check_int(n_traj, "n_traj", minimum=2)
+    n_folds = check_int(n_folds, "n_folds", minimum=2)
+    if n_folds > n_traj:
+        raise ValueError(f"`n_folds` = {n_folds} exceeds the number of trajectories {n_traj}")
+    return np.array_split(np.arange(n_traj), n_folds)
+
+
+def snapshots_of(S, dt: float | None = None) -> Snapshots:
+    """Snapshots of autonomous trajectories S (n, n_traj, T + 1), trajectory by trajectory."""
+    S = as_array(S, "S", ndim=3)
+    n, n_traj, T1 = S.shape
+    X = S[:, :, :-1].reshape(n, -1)
+    Y = S[:, :, 1:].reshape(n, -1)
+    return Snapshots(X, Y, np.zeros((0, X.shape[1])), dt=dt, n_traj=n_traj, n_steps=T1 - 1)
+
+
+def free_run_error(model, S) -> float:
+    """||X_hat - S||_F / ||S||_F over trajectories S (n, n_traj, T + 1), X_hat the free run
+    of ``model`` (a KoopmanPredictor without inputs) from each trajectory's first state."""
+    S = as_array(S, "S", ndim=3)
+    n, n_traj, T1 = S.shape
+    X_hat = model.simulate(S[:, :, 0], np.zeros((0, n_traj, T1 - 1)))
+    return float(np.linalg.norm(X_hat - S) / np.linalg.norm(S))
+
+
+@reference_for("unit01b.cv_error")
+def cv_error(S, fit: Callable[[Snapshots], object], n_folds: int) -> float:
+    """Cross-validated free-run error of a fitting procedure, split by trajectory.
+
+    For each fold of :func:`trajectory_folds`, ``fit`` gets the snapshots
+    (:func:`snapshots_of`) of the other trajectories and the fold's trajectories are
+    scored by :func:`free_run_error`; the result is the mean over the folds.
+
+    Parameters
+    ----------
+    S : array, shape (n, n_traj, T + 1)
+        Measured trajectories, no inputs.
+    fit : callable
+        ``fit(Snapshots) -> KoopmanPredictor``.
+    n_folds : int
+        2 <= n_folds <= n_traj.
+
+    Returns
+    -------
+    float
+        Mean held-out relative error (dimensionless).
+    """
+    S = as_array(S, "S", ndim=3)
+    errors = []
+    for test in trajectory_folds(S.shape[1], n_folds):
+        train = np.setdiff1d(np.arange(S.shape[1]), test)
+        model = fit(snapshots_of(S[:, train]))
+        errors.append(free_run_error(model, S[:, test]))
+    return float(np.mean(errors))
+
+
+def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
+                   ridge: Sequence[float], n_folds: int = 5, kind: str = "gauss",
+                   seed=0, cv: Callable | None = None) -> list[dict]:
+    """Grid search of RBF lifts by trajectory-wise cross-validation, on standardized states.
+
+    The trajectories are standardized (each state minus its mean, over its standard
+    deviation, both over all samples), so that one kernel width ``eps`` suits every state
+    and the error weighs the states alike. For each (n_centers, eps, ridge) the lift is
+    ``RBFLift(select_centers(X_train, n_centers, seed=seed), kind, eps=eps)`` and the
+    score is :func:`cv_error` of ``edmd(data, lift, ridge)``.
+
+    Parameters
+    ----------
+    S : array, shape (n, n_traj, T + 1)
+    n_centers, eps, ridge : sequences
+        The grid.
+    n_folds : int
+    kind : str
+        RBF kind (:data:`koopedu.RBF_TABLE`).
+    seed : int
+        Seed of the centre selection.
+    cv : callable, optional
+        A replacement for :func:`cv_error` with its signature (a learner's own).
+
+    Returns
+    -------
+    list of dict
+        One row per grid point: ``n_centers``, ``eps``, ``ridge``, ``cv_error``, sorted by
+        increasing ``cv_error`` (the best first).
+    """
+    import warnings
+
+    from .edmd import edmd
+    from .lifting import RBFLift, select_centers
+
+    S = as_array(S, "S", ndim=3)
+    mean = S.mean(axis=(1, 2), keepdims=True)
+    std = S.std(axis=(1, 2), keepdims=True)
+    std[std == 0] = 1.0
+    Z = (S - mean) / std
+    cv = cv_error if cv is None else cv
+    rows = []
+    for nc in n_centers:
+        for e in eps:
+            for r in ridge:
+                r = check_nonnegative(r, "ridge")
+
+                def fit(data, nc=nc, e=e, r=r):
+                    centers = select_centers(data.X, int(nc), seed=seed)
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore")
+                        return edmd(data, RBFLift(centers, kind, eps=float(e)), r)
+
+                with np.errstate(over="ignore", invalid="ignore"):
+                    score = cv(Z, fit, n_folds)
+                rows.append({"n_centers": int(nc), "eps": float(e), "ridge": float(r),
+                             "cv_error": float(score) if np.isfinite(score) else np.inf})
+    return sorted(rows, key=lambda row: row["cv_error"])

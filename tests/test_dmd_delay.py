@@ -1,0 +1,128 @@
+"""Exact DMD, Hankel DMD and EDMD eigenfunctions recover what they must, to rounding."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu.validation import snapshots_of
+
+
+def _match(a, b):
+    """Max distance between two eigenvalue sets (each of a matched to its nearest in b)."""
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape
+    return max(np.min(np.abs(b - x)) for x in a) + max(np.min(np.abs(a - x)) for x in b)
+
+
+def test_dmd_recovers_a_random_linear_system():
+    rng = np.random.default_rng(1)
+    A = rng.normal(size=(8, 8)) / np.sqrt(8)
+    X = rng.normal(size=(8, 50))
+    res = ke.dmd(X, A @ X)
+    assert _match(res.eigvals, np.linalg.eigvals(A)) < 1e-8
+    # the exact modes are eigenvectors of A
+    assert np.max(np.abs(A @ res.modes - res.modes * res.eigvals)) < 1e-8
+
+
+def test_dmd_rank_r_system_with_rank_r():
+    rng = np.random.default_rng(2)
+    n, r = 20, 4
+    Q = np.linalg.qr(rng.normal(size=(n, r)))[0]
+    Ar = rng.normal(size=(r, r)) / 2
+    A = Q @ Ar @ Q.T                               # rank r, eigenvalues of Ar and zeros
+    X = Q @ rng.normal(size=(r, 40))
+    res = ke.dmd(X, A @ X, rank=r)
+    assert res.rank == r and res.modes.shape == (n, r)
+    assert _match(res.eigvals, np.linalg.eigvals(Ar)) < 1e-8
+
+
+def test_dmd_predict_and_continuous_eigvals():
+    Ac = np.array([[0.0, 1.0], [-4.0, -0.4]])
+    dt = 0.1
+    import scipy.linalg
+    Ad = scipy.linalg.expm(Ac * dt)
+    x = np.array([1.0, 0.0])
+    traj = [x]
+    for _ in range(30):
+        traj.append(Ad @ traj[-1])
+    S = np.array(traj).T
+    res = ke.dmd(S[:, :-1], S[:, 1:])
+    assert np.max(np.abs(res.predict(x, 30) - S)) < 1e-9
+    assert _match(res.continuous_eigvals(dt), np.linalg.eigvals(Ac)) < 1e-8
+
+
+def test_dmd_bad_inputs():
+    with pytest.raises(ValueError, match="Y"):
+        ke.dmd(np.ones((2, 3)), np.ones((3, 3)))
+    with pytest.raises(ValueError, match="rank"):
+        ke.dmd(np.eye(2), np.eye(2), rank=3)
+
+
+def test_hankel_layout():
+    Y = np.arange(10.0).reshape(2, 5)
+    H = ke.hankel(Y, 3)
+    assert H.shape == (6, 3)
+    for j in range(3):
+        assert np.array_equal(H[:, j], Y[:, j:j + 3].T.reshape(-1))
+    with pytest.raises(ValueError, match="n_delays"):
+        ke.hankel(Y, 6)
+
+
+def test_hankel_dmd_recovers_a_4th_order_system_from_one_output():
+    lam = np.array([0.95 * np.exp(0.3j), 0.95 * np.exp(-0.3j), 0.8, -0.5])
+    rng = np.random.default_rng(3)
+    V = rng.normal(size=(4, 4))
+    R = np.array([[0.95 * np.cos(0.3), -0.95 * np.sin(0.3)], [0.95 * np.sin(0.3), 0.95 * np.cos(0.3)]])
+    A = V @ np.block([[R, np.zeros((2, 2))], [np.zeros((2, 2)), np.diag([0.8, -0.5])]]) @ np.linalg.inv(V)
+    c = rng.normal(size=4)
+    x = rng.normal(size=4)
+    y = []
+    for _ in range(60):
+        y.append(c @ x)
+        x = A @ x
+    H = ke.hankel(np.array(y), 8)
+    res = ke.dmd(H[:, :-1], H[:, 1:], rank=4)
+    assert _match(res.eigvals, lam) < 1e-6
+
+
+class _Exact(ke.Lift):
+    """psi = [x1, x2, x1^2], the slow manifold's invariant dictionary."""
+
+    n_states, include_state = 2, True
+
+    def features(self, X):
+        return X[:1] ** 2
+
+
+def test_eigenfunctions_of_the_exact_slow_manifold_lift():
+    lam, mu = 0.9, 0.5
+    sm = ke.SlowManifold(lam, mu)
+    rng = np.random.default_rng(4)
+    S = sm.simulate(rng.uniform(-1, 1, size=(2, 10)), np.zeros((0, 10, 20)))
+    model = ke.edmd(snapshots_of(S), _Exact())
+    X = rng.uniform(-1, 1, size=(2, 50))
+    ev, Phi = model.eigenfunctions(X)
+    assert _match(ev, [lam, mu, lam**2]) < 1e-8
+    _, Phi_next = model.eigenfunctions(sm.step(X, None))
+    assert np.max(np.abs(Phi_next - ev[:, None] * Phi)) < 1e-8
+    analytic = {lam: X[0], mu: X[1] - X[0] ** 2, lam**2: X[0] ** 2}
+    for value, phi in analytic.items():
+        i = int(np.argmin(np.abs(ev - value)))
+        scale = np.vdot(phi, Phi[i]) / np.vdot(phi, phi)
+        assert np.max(np.abs(Phi[i] - scale * phi)) < 1e-8
+
+
+def test_delay_snapshots_feed_edmd_with_inputs():
+    # y_{k+1} = 0.5 y_k + 0.3 y_{k-1} + u_k: a second-order system seen through y only
+    rng = np.random.default_rng(5)
+    Us = rng.uniform(-1, 1, size=(1, 3, 40))
+    Ys = np.zeros((1, 3, 41))
+    for k in range(1, 40):
+        Ys[0, :, k + 1] = 0.5 * Ys[0, :, k] + 0.3 * Ys[0, :, k - 1] + Us[0, :, k]
+    data = ke.delay_snapshots(Ys, Us, 2)
+    assert data.n_states == 3 and data.n_traj == 3
+    model = ke.edmd(data, ke.IdentityLift(3))
+    assert np.allclose(model.A[0], [0.5, 0.3, 0.0], atol=1e-9)
+    assert np.allclose(model.B[0], [1.0], atol=1e-9)

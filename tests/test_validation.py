@@ -1,0 +1,71 @@
+"""Measurement noise, the split by trajectory and cross-validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu import validation as val
+
+
+def test_noise_is_seeded_and_consistent_along_trajectories():
+    vdp = ke.VanDerPol()
+    Us = np.zeros((1, 3, 20))
+    a = ke.collect(vdp, np.array([0.5, 0.0]), Us, 0.01, noise=0.01, seed=3)
+    b = ke.collect(vdp, np.array([0.5, 0.0]), Us, 0.01, noise=0.01, seed=3)
+    c = ke.collect(vdp, np.array([0.5, 0.0]), Us, 0.01)
+    assert np.array_equal(a.X, b.X) and not np.array_equal(a.X, c.X)
+    X3 = a.X.reshape(2, 3, 20)
+    Y3 = a.Y.reshape(2, 3, 20)
+    assert np.array_equal(X3[:, :, 1:], Y3[:, :, :-1])
+    assert 0.005 < np.std(a.X - c.X) < 0.015
+    with pytest.raises(ValueError, match="sigma"):
+        val.add_noise(np.ones((2, 3)), -1.0)
+
+
+def test_least_squares_is_biased_by_measurement_noise():
+    a = 0.9
+    rng = np.random.default_rng(0)
+    x = np.empty(20001)
+    x[0] = 0.0
+    for k in range(20000):
+        x[k + 1] = a * x[k] + rng.normal()
+    y = val.add_noise(x[None], 1.0, seed=1)
+    est = ke.dmd(y[:, :-1], y[:, 1:]).eigvals[0].real
+    var_x = 1 / (1 - a**2)
+    assert abs(est - a * var_x / (var_x + 1.0)) < 0.02     # shrinks toward 0
+    assert est < a - 0.1
+
+
+def test_folds_hold_out_every_trajectory_once():
+    folds = val.trajectory_folds(10, 3)
+    assert np.array_equal(np.sort(np.concatenate(folds)), np.arange(10))
+    with pytest.raises(ValueError, match="n_folds"):
+        val.trajectory_folds(3, 4)
+
+
+def test_cv_error_never_trains_on_held_out_trajectories():
+    sm = ke.SlowManifold(0.9, 0.5)
+    S = sm.simulate(np.random.default_rng(0).uniform(-1, 1, (2, 6)), np.zeros((0, 6, 10)))
+    seen = []
+
+    def fit(data):
+        seen.append(data.X)
+        return ke.edmd(data, ke.IdentityLift(2))
+
+    err = val.cv_error(S, fit, 3)
+    assert len(seen) == 3 and err > 0
+    for test, X in zip(val.trajectory_folds(6, 3), seen, strict=True):
+        held = S[:, test, :-1].reshape(2, -1)
+        assert not any(np.any(np.all(X == h[:, None], axis=0)) for h in held.T)
+
+
+def test_cross_validate_prefers_the_richer_lift_on_van_der_pol():
+    vdp = ke.VanDerPol()
+    rng = np.random.default_rng(0)
+    x0 = rng.uniform(-1, 1, (2, 12))
+    S = vdp.simulate(x0, np.zeros((1, 12, 100)), 0.02)
+    table = val.cross_validate(S, n_centers=[2, 20], eps=[1.0], ridge=[1e-6], n_folds=3)
+    assert [row["n_centers"] for row in table] == [20, 2]
+    assert table[0]["cv_error"] < table[1]["cv_error"]
