@@ -20,7 +20,7 @@ from ._random import rng_from
 from ._validation import ShapeError, as_array, check_int, check_nonnegative
 from .data import Snapshots
 
-__all__ = ["add_noise", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
+__all__ = ["add_noise", "standardize", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
            "cross_validate"]
 
 
@@ -38,6 +38,17 @@ def add_noise(X, sigma: float, *, seed=None) -> np.ndarray:
             raise ShapeError(f"`sigma` must have one entry per row of X ({X.shape[0]})")
         sigma = sigma.reshape((-1,) + (1,) * (X.ndim - 1))
     return X + sigma * rng_from(seed).standard_normal(X.shape)
+
+
+def standardize(S) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S - shift) / scale per state (row), with the mean and standard deviation over all
+    samples; returns (Z, shift, scale), shift and scale of shape (n, 1, ..., 1)."""
+    S = as_array(S, "S")
+    axes = tuple(range(1, S.ndim))
+    shift = S.mean(axis=axes, keepdims=True)
+    scale = S.std(axis=axes, keepdims=True)
+    scale[scale == 0] = 1.0
+    return (S - shift) / scale, shift, scale
 
 
 def trajectory_folds(n_traj: int, n_folds: int) -> list[np.ndarray]:
@@ -104,8 +115,8 @@ def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
                    seed=0, cv: Callable | None = None) -> list[dict]:
     """Grid search of RBF lifts by trajectory-wise cross-validation, on standardized states.
 
-    The trajectories are standardized (each state minus its mean, over its standard
-    deviation, both over all samples), so that one kernel width ``eps`` suits every state
+    The trajectories are standardized by :func:`standardize` (each state minus its mean,
+    over its standard deviation, both over all samples), so that one kernel width ``eps`` suits every state
     and the error weighs the states alike. For each (n_centers, eps, ridge) the lift is
     ``RBFLift(select_centers(X_train, n_centers, seed=seed), kind, eps=eps)`` and the
     score is :func:`cv_error` of ``edmd(data, lift, ridge)``.
@@ -134,11 +145,7 @@ def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
     from .edmd import edmd
     from .lifting import RBFLift, select_centers
 
-    S = as_array(S, "S", ndim=3)
-    mean = S.mean(axis=(1, 2), keepdims=True)
-    std = S.std(axis=(1, 2), keepdims=True)
-    std[std == 0] = 1.0
-    Z = (S - mean) / std
+    Z = standardize(as_array(S, "S", ndim=3))[0]
     cv = cv_error if cv is None else cv
     rows = []
     for nc in n_centers:
