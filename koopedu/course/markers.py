@@ -33,7 +33,7 @@ END_HIDDEN = "### END HIDDEN TESTS"
 STUB_PREFIX = "### STUB:"
 CODE_STUB = ("# YOUR CODE HERE", "raise NotImplementedError()")
 TEXT_STUB = "YOUR ANSWER HERE"
-MASTER_PATTERN = "[0-9][0-9]_*.ipynb"
+MASTER_PATTERN = "[0-9][0-9]*_*.ipynb"   # 01_..., and 01b_... (a unit between 01 and 02)
 
 # the substring that makes a line a marker -> its canonical form
 _KEYWORDS = {
