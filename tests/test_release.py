@@ -366,7 +366,8 @@ def test_repo_masters_follow_conventions(path):
     assert all(not c.outputs and c.execution_count is None for c in code), \
         "masters are committed without outputs"
     assert nb.cells[0].cell_type == "markdown"
-    assert nb.cells[0].source.startswith(f"# Unit {path.name[:2]}:"), nb.cells[0].source[:60]
+    unit = path.name.split("_", 1)[0]                 # "01", or "01b" for a unit after 01
+    assert nb.cells[0].source.startswith(f"# Unit {unit}:"), nb.cells[0].source[:60]
     assert "imports" in code[0].metadata.get("tags", []), "first code cell tagged imports"
     assert any("Learning goals" in c.source for c in nb.cells[:3] if c.cell_type == "markdown")
     assert nb.cells[-1].cell_type == "markdown" and "Summary" in nb.cells[-1].source, \
