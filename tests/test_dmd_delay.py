@@ -126,3 +126,25 @@ def test_delay_snapshots_feed_edmd_with_inputs():
     model = ke.edmd(data, ke.IdentityLift(3))
     assert np.allclose(model.A[0], [0.5, 0.3, 0.0], atol=1e-9)
     assert np.allclose(model.B[0], [1.0], atol=1e-9)
+
+
+def test_koopman_mpc_on_delay_coordinates_tracks_the_output():
+    """A system seen through y only: EDMD with inputs on the delay state, then KoopmanMPC
+    on that state (built from the last outputs and inputs at every step) brings y to 1."""
+    def plant(y, y_prev, u):                 # y_{k+1} = 1.2 y_k - 0.5 y_{k-1} + 0.4 u_k
+        return 1.2 * y - 0.5 * y_prev + 0.4 * u
+
+    rng = np.random.default_rng(6)
+    Us = rng.uniform(-1, 1, size=(1, 4, 60))
+    Ys = np.zeros((1, 4, 61))
+    for k in range(60):
+        prev = Ys[0, :, k - 1] if k else 0.0
+        Ys[0, :, k + 1] = plant(Ys[0, :, k], prev, Us[0, :, k])
+    data = ke.delay_snapshots(Ys, Us, 2)     # x_k = [y_k; y_{k-1}; u_{k-1}]
+    model = ke.edmd(data, ke.IdentityLift(3))
+    mpc = ke.KoopmanMPC(model, 20, Q=1.0, R=1e-3, output=0, u_min=-2.0, u_max=2.0)
+    y, y_prev, u_prev = 0.0, 0.0, 0.0
+    for _ in range(40):
+        u = float(mpc.control(np.array([y, y_prev, u_prev]), np.array([1.0]))[0])
+        y, y_prev, u_prev = plant(y, y_prev, u), y, u
+    assert abs(y - 1.0) < 1e-3
