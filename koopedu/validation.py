@@ -20,7 +20,7 @@ from ._random import rng_from
 from ._validation import ShapeError, as_array, check_int, check_nonnegative
 from .data import Snapshots
 
-__all__ = ["add_noise", "standardize", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
+__all__ = ["add_noise", "standardize", "split_trajectories", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
            "cross_validate"]
 
 
@@ -49,6 +49,42 @@ def standardize(S) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     scale = S.std(axis=axes, keepdims=True)
     scale[scale == 0] = 1.0
     return (S - shift) / scale, shift, scale
+
+
+def split_trajectories(data: Snapshots, n_test: int, *, seed=None
+                       ) -> tuple[Snapshots, Snapshots]:
+    """Split snapshots collected as trajectories into (train, test) by whole trajectories.
+
+    Parameters
+    ----------
+    data : Snapshots
+        With ``n_traj`` and ``n_steps`` set (as :func:`koopedu.collect` makes them).
+    n_test : int
+        Trajectories held out, 1 <= n_test < n_traj, drawn at random (seeded).
+    seed : int or numpy.random.Generator, optional
+
+    Returns
+    -------
+    train, test : Snapshots
+        Each trajectory by trajectory, in the original order, with n_traj and n_steps set.
+    """
+    if not isinstance(data, Snapshots) or data.n_traj is None or data.n_steps is None:
+        raise ValueError("`data` must be Snapshots collected as trajectories (n_traj, n_steps)")
+    n_traj, T = data.n_traj, data.n_steps
+    if n_traj * T != data.n_samples:
+        raise ValueError("`data` has n_traj * n_steps != n_samples")
+    n_test = check_int(n_test, "n_test", minimum=1)
+    if n_test >= n_traj:
+        raise ValueError(f"`n_test` = {n_test} must be below the number of trajectories {n_traj}")
+    test = np.sort(rng_from(seed).permutation(n_traj)[:n_test])
+    train = np.setdiff1d(np.arange(n_traj), test)
+
+    def take(ids):
+        cut = [M.reshape(M.shape[0], n_traj, T)[:, ids].reshape(M.shape[0], -1)
+               for M in (data.X, data.Y, data.U)]
+        return Snapshots(*cut, dt=data.dt, n_traj=len(ids), n_steps=T)
+
+    return take(train), take(test)
 
 
 def trajectory_folds(n_traj: int, n_folds: int) -> list[np.ndarray]:

@@ -69,3 +69,22 @@ def test_cross_validate_prefers_the_richer_lift_on_van_der_pol():
     table = val.cross_validate(S, n_centers=[2, 20], eps=[1.0], ridge=[1e-6], n_folds=3)
     assert [row["n_centers"] for row in table] == [20, 2]
     assert table[0]["cv_error"] < table[1]["cv_error"]
+
+
+def test_split_trajectories_keeps_whole_trajectories():
+    vdp = ke.VanDerPol()
+    Us = ke.signals.sinusoids(6, 30, 0.01, seed=0)             # (1, 6, 30)
+    x0 = np.random.default_rng(1).uniform(-1, 1, (2, 6))
+    data = ke.collect(vdp, x0, Us, 0.01)
+    train, test = val.split_trajectories(data, 2, seed=0)
+    assert (train.n_traj, test.n_traj, train.n_steps) == (4, 2, 30)
+    S = data.trajectories()
+    starts = {tuple(S[:, i, 0]) for i in range(6)}
+    got = {tuple(c) for c in train.trajectories()[:, :, 0].T} | {
+        tuple(c) for c in test.trajectories()[:, :, 0].T}
+    assert got == starts
+    held = [i for i in range(6)
+            if tuple(S[:, i, 0]) in {tuple(c) for c in test.trajectories()[:, :, 0].T}]
+    assert np.array_equal(test.U.reshape(1, 2, 30), Us[:, held])   # inputs travel along
+    with pytest.raises(ValueError, match="n_test"):
+        val.split_trajectories(data, 6)
