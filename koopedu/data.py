@@ -6,9 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._random import rng_from
 from ._validation import ShapeError, as_array, check_positive
 
-__all__ = ["Snapshots", "collect"]
+__all__ = ["Snapshots", "collect", "measurement_noise"]
 
 
 @dataclass(frozen=True)
@@ -79,6 +80,29 @@ class Snapshots:
         return np.concatenate([Xt, last], axis=2)
 
 
+def measurement_noise(X, sigma, *, seed=None) -> np.ndarray:
+    """X + sigma * e with e standard normal (seeded): additive measurement noise.
+
+    Parameters
+    ----------
+    X : array, shape (n, ...)
+        States in rows.
+    sigma : float or array of shape (n,)
+        Standard deviation, one per row (state) or one for all, in the states' units (>= 0).
+    seed : int or numpy.random.Generator, optional
+    """
+    X = as_array(X, "X")
+    sigma = np.asarray(sigma, dtype=float)
+    if sigma.ndim > 1 or np.any(sigma < 0) or not np.all(np.isfinite(sigma)):
+        raise ValueError(f"`sigma` must be a finite number or (n,) array >= 0, got {sigma}")
+    if sigma.ndim == 1:
+        if sigma.shape[0] != X.shape[0]:
+            raise ShapeError(f"`sigma` must have one entry per row of X ({X.shape[0]}), "
+                             f"found {sigma.shape}")
+        sigma = sigma.reshape((-1,) + (1,) * (X.ndim - 1))
+    return X + sigma * rng_from(seed).standard_normal(X.shape)
+
+
 def collect(system, x0s, Us, dt: float, *, noise=0.0, seed=None) -> Snapshots:
     """Simulate K trajectories at once and arrange them as snapshots (2.30), (3.4).
 
@@ -132,8 +156,7 @@ def collect(system, x0s, Us, dt: float, *, noise=0.0, seed=None) -> Snapshots:
         raise ValueError("the simulation diverged (NaN or inf in the states); reduce `dt` or "
                          "the input amplitude")
     if np.any(np.asarray(noise) != 0):
-        from .validation import add_noise
-        Xtraj = add_noise(Xtraj, noise, seed=seed)
+        Xtraj = measurement_noise(Xtraj, noise, seed=seed)
     X = Xtraj[:, :, :-1].reshape(n, K * T)
     Y = Xtraj[:, :, 1:].reshape(n, K * T)
     return Snapshots(X, Y, Us.reshape(m, K * T), dt=dt, n_traj=K, n_steps=T)

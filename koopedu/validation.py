@@ -17,27 +17,18 @@ import numpy as np
 
 from ._grading import reference_for
 from ._random import rng_from
-from ._validation import ShapeError, as_array, check_int, check_nonnegative
-from .data import Snapshots
+from ._validation import as_array, check_int, check_nonnegative
+from .data import Snapshots, measurement_noise
 
 __all__ = ["add_noise", "standardize", "split_trajectories", "trajectory_folds", "snapshots_of", "free_run_error", "cv_error",
            "cross_validate"]
 
 
-def add_noise(X, sigma: float, *, seed=None) -> np.ndarray:
-    """X + sigma * e with e standard normal (seeded): additive measurement noise.
-
-    ``sigma`` is a scalar or one standard deviation per row (state), in the states' units.
-    """
-    X = as_array(X, "X")
-    sigma = np.asarray(sigma, dtype=float)
-    if np.any(sigma < 0) or not np.all(np.isfinite(sigma)):
-        raise ValueError(f"`sigma` must be finite and >= 0, got {sigma}")
-    if sigma.ndim == 1:
-        if sigma.shape[0] != X.shape[0]:
-            raise ShapeError(f"`sigma` must have one entry per row of X ({X.shape[0]})")
-        sigma = sigma.reshape((-1,) + (1,) * (X.ndim - 1))
-    return X + sigma * rng_from(seed).standard_normal(X.shape)
+def add_noise(X, sigma, *, seed=None) -> np.ndarray:
+    """X + sigma * e with e standard normal (seeded): additive measurement noise
+    (:func:`koopedu.data.measurement_noise`, which :func:`koopedu.collect` applies with
+    ``noise=sigma``). ``sigma`` is a scalar or one standard deviation per row (state)."""
+    return measurement_noise(X, sigma, seed=seed)
 
 
 def standardize(S) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
