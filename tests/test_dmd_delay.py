@@ -148,3 +148,22 @@ def test_koopman_mpc_on_delay_coordinates_tracks_the_output():
         u = float(mpc.control(np.array([y, y_prev, u_prev]), np.array([1.0]))[0])
         y, y_prev, u_prev = plant(y, y_prev, u), y, u
     assert abs(y - 1.0) < 1e-3
+
+
+def test_eigenfunctions_with_complex_eigenvalues():
+    """A rotation by 0.3 rad: phi(x) = w^H x with complex w, and phi(Rx) = lambda phi(x)."""
+    R = np.array([[np.cos(0.3), -np.sin(0.3)], [np.sin(0.3), np.cos(0.3)]])
+    X = np.random.default_rng(7).normal(size=(2, 20))
+    model = ke.edmd(ke.Snapshots(X, R @ X, np.zeros((0, 20))), ke.IdentityLift(2))
+    ev, Phi = model.eigenfunctions(X)
+    _, Phi_next = model.eigenfunctions(R @ X)
+    assert np.allclose(np.sort(np.angle(ev)), [-0.3, 0.3], atol=1e-12)
+    assert np.max(np.abs(Phi_next - ev[:, None] * Phi)) < 1e-12
+    assert model.eigenfunctions(X[:, 0])[1].shape == (2,)
+
+
+def test_delay_snapshots_bad_inputs():
+    with pytest.raises(ValueError, match="Us"):
+        ke.delay_snapshots(np.zeros((1, 2, 11)), np.zeros((1, 2, 9)), 2)
+    with pytest.raises(ValueError, match="n_delays"):
+        ke.delay_snapshots(np.zeros((1, 2, 11)), np.zeros((1, 2, 10)), 11)
