@@ -166,10 +166,11 @@ def test_dense_and_sparse_forms_agree(planar_model, planar):
     de = lk.KoopmanLandingMPC(planar_model, planar, form="dense").solve(xi, 39)
     assert sp.status == de.status == "Solved"
     assert np.isclose(sp.cost, de.cost, rtol=1e-4)
-    assert np.allclose(sp.Z[:, :5], de.Z[:, :5], atol=0.05 * np.abs(sp.Z[:, :5]).max())
+    assert sp.U.shape == (3, 39) and sp.Z.shape == (10, 40)          # columns are time
+    assert np.allclose(sp.Z[:5], de.Z[:5], atol=0.05 * np.abs(sp.Z[:5]).max())
     # the plan's slack is tight: |a_k| = sigma_k (lossless convexification)
-    a = np.hypot(sp.U[:, 0], sp.U[:, 1])
-    assert np.all(sp.U[:, 2] - a <= 1e-3 * sp.U[:, 2] + 1e-6)
+    a = np.hypot(sp.U[0], sp.U[1])
+    assert np.all(sp.U[2] - a <= 1e-3 * sp.U[2] + 1e-6)
 
 
 def test_nominal_planar_landing(planar_model, planar):

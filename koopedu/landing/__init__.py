@@ -4,8 +4,10 @@
   (lossless convexification, successive convexification of drag), checked on the
   nonlinear model; :func:`bang_bang`: the exact 1-D solution (lowest, then full thrust).
   Both return a :class:`LandingPlan`.
-- :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands (data, lift, the
-  convex receding-horizon controller), and :func:`run_campaign` over dispersed starts.
+- :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands, and
+  :func:`run_campaign` over dispersed starts; one idea per module: ``lift`` (coordinates
+  and lift), ``model`` (data and EDMD fit), ``socp`` (the SOCP, pure functions),
+  ``horizon`` (time-to-go rule), ``controller``, ``campaign`` (``koopman`` gathers them).
 - :func:`score`: touchdown speed, miss distance, fuel, fuel gap to the optimum, success
   (a :class:`LandingReport`); :func:`dispersed_initial_states` and
   :func:`campaign_summary` for dispersion campaigns.
@@ -29,6 +31,7 @@ from .koopman import (
     optimum_for,
     physical_state,
     run_campaign,
+    time_to_go_range,
 )
 from .reference import LandingPlan, bang_bang, fuel_optimal
 from .score import (
@@ -49,6 +52,6 @@ __all__ = [
     "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT",
     # the Koopman MPC lander (koopman.py)
     "log_mass_state", "physical_state", "LanderLift", "landing_envelope", "landing_data",
-    "fit_landing_model", "horizon_schedule", "fuel_from_slack", "KoopmanLandingMPC", "land",
+    "fit_landing_model", "horizon_schedule", "time_to_go_range", "fuel_from_slack", "KoopmanLandingMPC", "land",
     "CampaignResult", "optimum_for", "run_campaign",
 ]

@@ -1,0 +1,135 @@
+"""Flying the Koopman landing controller: one landing and a dispersion campaign (thesis 3.7).
+
+:func:`land` flies one landing on the controller's lander (Algorithm 1);
+:func:`run_campaign` lands from many starts and scores each against the fuel-optimal
+reference from the same start (:func:`koopedu.landing.fuel_optimal`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .._validation import ShapeError, as_array, check_positive
+from ..systems.lander import LandingRun
+from .controller import KoopmanLandingMPC
+from .reference import fuel_optimal
+from .score import campaign_summary, score
+
+__all__ = ["land", "CampaignResult", "optimum_for", "run_campaign"]
+
+
+def land(controller: KoopmanLandingMPC, x0, *, t_max: float = 60.0) -> LandingRun:
+    """Fly one landing: ``controller.reset(x0)`` and then the receding-horizon loop
+    (Algorithm 1) on the controller's lander until touchdown, an empty tank or ``t_max``.
+
+    The plant is :meth:`Lander.advance` (RK4 over each period, thrust saturation, the
+    touchdown instant found inside the period).
+
+    Returns
+    -------
+    LandingRun
+        With ``solve_times`` (s per control step) and ``info`` holding the horizons, the
+        solver statuses, the initial t_go and the t_go search costs.
+    """
+    if not isinstance(controller, KoopmanLandingMPC):
+        raise ValueError(f"`controller` must be a KoopmanLandingMPC, got "
+                         f"{type(controller).__name__}")
+    lander = controller.lander
+    t_max = check_positive(t_max, "t_max")
+    x = lander.check_state(x0, "x0").copy()
+    controller.reset(x)
+    search_time = float(sum(controller.solve_times))
+    run = lander.simulate_until_touchdown(x, lambda t, x: controller.control(x), controller.dt,
+                                          t_max=t_max, stop_on_empty_tank=True,
+                                          target=controller.target)
+    info = {"horizons": list(controller.horizons), "statuses": list(controller.statuses),
+            "np_initial": controller.np_initial,
+            "t_go_initial": controller.np_initial * controller.dt,
+            "t_go_search": dict(controller.t_go_search), "search_time": search_time,
+            "bias": controller.bias.copy()}
+    return dataclasses.replace(run, solve_times=np.asarray(controller.step_times), info=info)
+
+
+@dataclass
+class CampaignResult:
+    """Runs of a dispersion campaign, each scored against its own optimum.
+
+    Attributes
+    ----------
+    x0s : array, shape (n, K)
+    runs : list of LandingRun
+    plans : list of LandingPlan or None
+        The fuel-optimal reference of each start (:func:`koopedu.landing.fuel_optimal`).
+    reports : list of LandingReport
+        :func:`koopedu.landing.score` of each run against its plan.
+    """
+
+    x0s: np.ndarray
+    runs: list
+    plans: list
+    reports: list = field(default_factory=list)
+
+    @property
+    def summary(self):
+        """:func:`koopedu.landing.campaign_summary` of the reports (``.table()`` prints it)."""
+        return campaign_summary(self.reports)
+
+    @property
+    def step_times(self) -> np.ndarray:
+        """Controller time per control step over all runs, s."""
+        return np.concatenate([np.asarray(r.solve_times, float) for r in self.runs])
+
+
+def optimum_for(lander, x0, *, t_go_hint: float | None = None, **kwargs):
+    """:func:`koopedu.landing.fuel_optimal` from x0; if its default t_f grid finds no
+    feasible point (it can miss the narrow window just above the minimum landing time),
+    retry with ``t_f_bracket = (0.8, 1.25) * t_go_hint``."""
+    try:
+        return fuel_optimal(lander, x0, **kwargs)
+    except ValueError:
+        if t_go_hint is None:
+            raise
+        return fuel_optimal(lander, x0, t_f_bracket=(0.8 * t_go_hint, 1.25 * t_go_hint), **kwargs)
+
+
+def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
+                 t_max: float = 60.0) -> CampaignResult:
+    """Land from each column of ``x0s`` and score each run against its own optimum.
+
+    Parameters
+    ----------
+    controller : KoopmanLandingMPC
+        Reused for every start (:func:`land` resets it).
+    x0s : array, shape (n, K)
+        Initial states, e.g. from :func:`koopedu.landing.dispersed_initial_states`.
+    optimum : bool
+        Compute each start's fuel-optimal plan (:func:`optimum_for`) and score against it;
+        False scores without an optimum (no fuel gap).
+    t_max : float
+        Time limit per landing, s.
+
+    Returns
+    -------
+    CampaignResult
+    """
+    if not isinstance(controller, KoopmanLandingMPC):
+        raise ValueError(f"`controller` must be a KoopmanLandingMPC, got "
+                         f"{type(controller).__name__}")
+    x0s = as_array(x0s, "x0s", ndim=2)
+    lander = controller.lander
+    if x0s.shape[0] != lander.n_states:
+        raise ShapeError(f"`x0s` must have shape ({lander.n_states}, K), found {x0s.shape}")
+    runs, plans, reports = [], [], []
+    for k in range(x0s.shape[1]):
+        run = land(controller, x0s[:, k], t_max=t_max)
+        plan = None
+        if optimum:
+            kw = {"target": controller.target} if lander.kind == "planar" else {}
+            plan = optimum_for(lander, x0s[:, k], t_go_hint=run.info["t_go_initial"], **kw)
+        runs.append(run)
+        plans.append(plan)
+        reports.append(score(run, optimum=plan))
+    return CampaignResult(x0s, runs, plans, reports)
