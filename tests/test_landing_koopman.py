@@ -188,7 +188,7 @@ def test_nominal_planar_landing(planar_model, planar):
     assert len(run.solve_times) == run.u.shape[1]
     h = np.array(run.info["horizons"])
     assert np.all(np.diff(h) <= 0)                                   # t_go never grows...
-    early = h[:-1] > ctrl.final_window
+    early = h[:-1] - 1 > ctrl.final_window          # the step's base horizon is h - 1
     assert np.all(np.diff(h)[early] == -1)                           # ...and falls by dt
     assert h[0] == run.info["np_initial"]
     # thrust within the engine's bounds at every step

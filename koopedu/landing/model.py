@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._random import rng_from
-from .._validation import check_int, check_positive
+from .._validation import as_array, check_int, check_positive
 from ..data import Snapshots
 from ..edmd import KoopmanPredictor, edmd
 from .lift import LanderLift, _check_lander, _dim, log_mass_state
@@ -19,32 +19,103 @@ from .lift import LanderLift, _check_lander, _dim, log_mass_state
 __all__ = ["landing_envelope", "landing_data", "fit_landing_model"]
 
 
-def landing_envelope(lander) -> dict:
-    """Default box of initial states for the training data (SI units).
+def landing_envelope(lander, x0s=None, *, target: float | None = None) -> dict:
+    """The box of training states (SI units), derived from the start(s) and the target.
 
-    Altitude 0..3500 m, speed 0..320 m/s, flight-path angle -115..-45 deg (planar; the
-    vertical lander uses vertical velocities -320..+20 m/s), mass m_dry..m0.
+    The vehicle flies from its start(s) to the pad, so the box spans them, with margins:
+
+    - altitude 0 .. 1.15 h0 + 50 m; mass m_dry .. m0 (the start's mass);
+    - planar: speed 0 .. 1.15 V0; flight-path angle from min(gamma0, -90) - 25 deg to
+      max(gamma0, -90) + 20 deg (the path turns from gamma0 to the vertical at
+      touchdown) and, for a start that moves away from the pad (a divert), down to the
+      mirror angle -180 - gamma0 - 25 deg (it comes back toward the pad); downrange from
+      min(x0, pad) - c to max(x0, pad) + c with c = 0.1 max(h0, |x0 - pad|), widened on the
+      far side of a divert by v_x0^2 / (T_max / m0) (twice the stopping distance at full
+      horizontal thrust); thrust directions within 35 deg of retrograde, widened by the
+      angle by which the start's velocity points away from the line of sight to the pad
+      beyond 45 deg (a divert must thrust toward the pad, off retrograde);
+    - vertical: velocity -1.6 |v0| .. 0.1 |v0| (the descent may speed up under gravity
+      before the burn).
+
+    For the default vehicle's reference start this is altitude 0..3500 m, speed 0..322 m/s,
+    flight-path angle -115..-45 deg, downrange -300..1300 m, thrust within 35 deg of
+    retrograde.
+
+    Parameters
+    ----------
+    lander : VerticalLander or PlanarLander
+    x0s : array, shape (n,) or (n, K), optional
+        Start state(s) (default: ``lander.reference_initial_state()``).
+    target : float, optional
+        Downrange of the pad, m (planar; default ``lander.reference_target``).
+
+    Returns
+    -------
+    dict of (low, high) pairs: ``altitude``, ``mass`` and ``speed``,
+    ``flight_path_angle_deg``, ``downrange``, ``thrust_angle_deg`` (planar; the last is the
+    offset of the thrust direction from retrograde) or ``velocity`` (vertical).
     """
     _check_lander(lander)
     p = lander.params
-    env = {"altitude": (0.0, 3500.0), "mass": (p.m_dry, p.m0)}
-    if _dim(lander) == 2:
-        env.update(speed=(0.0, 320.0), flight_path_angle_deg=(-115.0, -45.0),
-                   downrange=(-300.0, 1300.0))
-    else:
-        env.update(velocity=(-320.0, 20.0))
+    X = lander.reference_initial_state() if x0s is None else as_array(x0s, "x0s", ndim=(1, 2))
+    X = X.reshape(lander.n_states, -1)
+    for k in range(X.shape[1]):
+        lander.check_state(X[:, k], "x0s")
+    h0, m0 = X[lander.n_dims - 1], X[-1]
+    env = {"altitude": (0.0, 1.15 * float(h0.max()) + 50.0),
+           "mass": (p.m_dry, float(max(m0.max(), p.m_dry)))}
+    if _dim(lander) == 1:
+        v = float(np.abs(X[1]).max())
+        env["velocity"] = (-1.6 * v, 0.1 * v)
+        return env
+    pad = float(lander.reference_target if target is None else target)
+    s0, vx, vh = X[0], X[2], X[3]
+    V = np.hypot(vx, vh)
+    gam = np.rad2deg(np.arctan2(vh, vx))
+    away = vx * (pad - s0) < 0                       # horizontal velocity away from the pad
+    lo, hi = min(gam.min(), -90.0) - 25.0, max(gam.max(), -90.0) + 20.0
+    if np.any(away):
+        lo = min(lo, float((-180.0 - gam[away]).min()) - 25.0)
+    c = 0.1 * max(float(h0.max()), float(np.abs(s0 - pad).max()))
+    over = np.where(away, vx ** 2 / (p.thrust_max / m0), 0.0)
+    left = min(float(s0.min()), pad) - c - float(over[vx < 0].max(initial=0.0))
+    right = max(float(s0.max()), pad) + c + float(over[vx > 0].max(initial=0.0))
+    sight = np.rad2deg(np.arctan2(-h0, pad - s0))    # direction from the start to the pad
+    off = np.abs((gam - sight + 180.0) % 360.0 - 180.0)
+    spread = 35.0 + max(0.0, float(off.max()) - 45.0)
+    env.update(speed=(0.0, 1.15 * float(V.max())), flight_path_angle_deg=(lo, hi),
+               downrange=(left, right), thrust_angle_deg=(-spread, spread))
     return env
 
 
+def _check_envelope(env: dict, lander) -> None:
+    """Each entry a pair low <= high of finite numbers; altitude, speed >= 0; mass >= m_dry."""
+    for key, rng in env.items():
+        try:
+            lo, hi = (float(v) for v in rng)
+        except (TypeError, ValueError):
+            raise ValueError(f"`envelope[{key!r}]` must be a (low, high) pair of numbers, "
+                             f"got {rng!r}") from None
+        if not (np.isfinite(lo) and np.isfinite(hi)) or lo > hi:
+            raise ValueError(f"`envelope[{key!r}]` must be finite with low <= high, got {rng!r}")
+        if key in ("altitude", "speed") and lo < 0:
+            raise ValueError(f"`envelope[{key!r}]` must be >= 0 (no state below ground or "
+                             f"negative speed), got {rng!r}")
+        if key == "mass" and lo < lander.params.m_dry:
+            raise ValueError(f"`envelope['mass']` must be >= m_dry = {lander.params.m_dry} kg, "
+                             f"got {rng!r}")
+
+
 def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.5,
-                 seed=0, envelope: dict | None = None) -> Snapshots:
+                 seed=0, envelope: dict | None = None, x0s=None,
+                 target: float | None = None) -> Snapshots:
     """Snapshots of the true lander model under random thrust histories (2.30).
 
     Each of ``n_traj`` trajectories starts at a state drawn uniformly from ``envelope``
     (:func:`landing_envelope`) and flies ``n_steps`` control periods of length ``dt``
     with a random thrust held over each period: magnitude uniform in
-    [thrust_min, thrust_max]; direction (planar) within +-35 deg of retrograde (or of the
-    vertical at low speed). The states are stored in the controller's coordinates
+    [thrust_min, thrust_max]; direction (planar) within ``thrust_angle_deg`` of retrograde
+    (or of the vertical at low speed), never below the horizon. The states are stored in the controller's coordinates
     xi = [r, v, ln m] and the inputs as u = [a; sigma] with a = T / m (thrust acceleration at
     the start of the period, m/s^2) and sigma = |a|.
 
@@ -57,7 +128,12 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
         Control period, s.
     seed : int or numpy.random.Generator
     envelope : dict, optional
-        Ranges as in :func:`landing_envelope` (missing keys take the defaults).
+        Ranges as in :func:`landing_envelope` (missing keys take its values for ``x0s``
+        and ``target``).
+    x0s : array, shape (n,) or (n, K), optional
+        The start(s) the envelope is derived from (default: the reference start).
+    target : float, optional
+        Downrange of the pad, m (planar).
 
     Returns
     -------
@@ -68,7 +144,7 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
     n_traj = check_int(n_traj, "n_traj", minimum=1)
     n_steps = check_int(n_steps, "n_steps", minimum=1)
     dt = check_positive(dt, "dt")
-    env = landing_envelope(lander)
+    env = landing_envelope(lander, x0s, target=target)
     if envelope is not None:
         if not isinstance(envelope, dict):
             raise ValueError(f"`envelope` must be a dict of (low, high) ranges, got "
@@ -77,6 +153,7 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
         if bad:
             raise ValueError(f"unknown `envelope` key(s) {bad}; valid keys are {sorted(env)}")
         env.update(envelope)
+    _check_envelope(env, lander)
     rng = rng_from(seed)
     p = lander.params
     d = _dim(lander)
@@ -98,7 +175,8 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
             v = x[2:4]
             speed = np.hypot(v[0], v[1])
             retro = np.where(speed > 5.0, np.arctan2(-v[1], -v[0]), 0.5 * np.pi)
-            ang = retro + np.deg2rad(rng.uniform(-35.0, 35.0, n_traj))
+            lo, hi = env["thrust_angle_deg"]
+            ang = np.clip(retro + np.deg2rad(rng.uniform(lo, hi, n_traj)), 0.0, np.pi)
             T = mag * np.vstack([np.cos(ang), np.sin(ang)])
         else:
             T = mag[None, :]
@@ -113,15 +191,54 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
 
 
 def fit_landing_model(lander, *, dt: float = 0.5, n_traj: int = 400, n_steps: int = 12,
-                      seed=0, ridge: float = 1e-8) -> KoopmanPredictor:
+                      seed=0, ridge: float = 1e-8, x0s=None, target: float | None = None,
+                      structure: bool = True) -> KoopmanPredictor:
     """Data (:func:`landing_data`) + lift (:class:`LanderLift`) + EDMD (2.37) in one call.
+
+    With ``structure`` (default) B gets its known structure: the slack sigma acts only on
+    ln m (zeta+ = zeta + b sigma, the one coefficient b ~ -dt / (Isp g0) fitted by least
+    squares), and a does not act on ln m; the rest of A and B is fitted by EDMD from the
+    lifted state and a alone. Without it EDMD fits B on [a; sigma]; for the vertical
+    lander a and sigma = |a| are then identical rows of the data (a > 0), the Gram
+    matrix is singular up to the ridge, and EDMD splits the thrust's effect between the
+    two inputs arbitrarily, which the SOCP exploits (plans with sigma > |a|).
+
+    Parameters
+    ----------
+    lander : VerticalLander or PlanarLander
+    dt : float
+        Control period, s.
+    n_traj, n_steps, seed :
+        As in :func:`landing_data`.
+    ridge : float
+        EDMD's Tikhonov term (:func:`koopedu.edmd`).
+    x0s, target :
+        The start(s) and pad the training envelope is derived from
+        (:func:`landing_envelope`).
+    structure : bool
+        Impose the known structure of B (above).
 
     Returns
     -------
     KoopmanPredictor
         z+ = A z + B u on z = psi(xi) (N = 10 planar, 7 vertical), u = [a; sigma], with
-        ``model.dt = dt``. A fit takes well under a second.
+        ``model.dt = dt``; ``model.lift.params`` is the lander's.
     """
-    data = landing_data(lander, n_traj=n_traj, n_steps=n_steps, dt=dt, seed=seed)
-    return edmd(data, LanderLift(lander), ridge=ridge)
-
+    data = landing_data(lander, n_traj=n_traj, n_steps=n_steps, dt=dt, seed=seed, x0s=x0s,
+                        target=target)
+    lift = LanderLift(lander)
+    if not structure:
+        return edmd(data, lift, ridge=ridge)
+    d = lift.d
+    iz = 2 * d                                   # the ln m row
+    fit = edmd(Snapshots(data.X, data.Y, data.U[:d], dt=dt, n_traj=data.n_traj,
+                         n_steps=data.n_steps), lift, ridge=ridge)
+    sigma = data.U[d]
+    b = float(sigma @ (data.Y[iz] - data.X[iz]) / (sigma @ sigma))
+    A = fit.A.copy()
+    A[iz] = 0.0
+    A[iz, iz] = 1.0
+    B = np.hstack([fit.B, np.zeros((A.shape[0], 1))])
+    B[iz] = 0.0
+    B[iz, d] = b
+    return KoopmanPredictor(A, B, fit.C, lift, dt=dt, info=dict(fit.info, structure=True))

@@ -8,12 +8,16 @@ Every control period the landing controller solves the convex second-order cone 
     subject to  z_{k+1} = A z_k + B u_k + d_hat                        (predictor (2.7) + bias)
                 e = C z_Np - xi_target                                 (terminal error)
                 |a_k| <= sigma_k                                       (second-order cone)
-                T_min e^{-zeta_k} <= sigma_k <= (1 - r_k) T_max e^{-zeta_k}
-                               (linearized about a ln m profile zeta_nom, r_0 = 0, r_k = r)
+                T_min e^{-zeta_nom,k} <= sigma_k <= (1 - r_k) T_max e^{-zeta_nom,k}
+                               (about a ln m profile zeta_nom, r_0 = 0, r_k = r)
                 s >= sigma_0 - (1 - r) T_max e^{-zeta_0},  s >= 0      (first move's reserve)
                 altitude rows (the ``altitude`` rule, :data:`ALTITUDE_RULES`)
+                sigma_k = a_k                   (vertical lander only: its thrust points up)
 
-with u_k = [a_k (m/s^2); sigma_k (m/s^2)], z = psi(xi), xi = [r, v, ln m]. The units:
+with u_k = [a_k (m/s^2); sigma_k (m/s^2)], z = psi(xi), xi = [r, v, ln m]. The cone
+alone allows sigma_k > |a_k| where the plan would like less than T_min (the lower bound
+sits on sigma): the plan then coasts on a thrust the engine cannot give. For the vertical
+lander a_k >= 0 and the row sigma_k = a_k removes that. The units:
 W (``terminal_weight``) is 1/m^2 on the position error and s^2/m^2 on the velocity
 error, so that 1/2 e^T W e is in m/s, the unit of the fuel term dt sum(sigma) (a
 delta-v); ``smoothing`` w_a is in s/m so that (w_a dt / 2) |a_k - a_{k-1}|^2 is in m/s
@@ -79,11 +83,15 @@ class SOCPPlan:
 
 
 def thrust_bounds(params, zeta_nom: np.ndarray, reserve: float):
-    """Bounds on sigma_k = |T_k| / m_k linearized in zeta: the coefficients (c2, c1).
+    """Bounds on sigma_k = |T_k| / m_k about a ln m profile: c1_k <= sigma_k <= c2_k.
 
-    sigma_k <= (1 - r_k) T_max e^{-zeta_k} and sigma_k >= T_min e^{-zeta_k}, with
-    e^{-zeta} ~ e^{-zeta_nom} (1 - (zeta - zeta_nom)) (first order, Acikmese and Ploen 2007),
-    r_0 = 0 and r_k = ``reserve`` for k >= 1.
+    sigma_k <= (1 - r_k) T_max e^{-zeta_nom,k} and sigma_k >= T_min e^{-zeta_nom,k}, r_0 = 0
+    and r_k = ``reserve`` for k >= 1. The profile is the previous plan's (relinearized every
+    period), so the bounds are those of the mass the plan will have. Acikmese and Ploen
+    (2007) linearize e^{-zeta} about zeta_nom in the *variable* zeta instead; on a Koopman
+    plan that couples the slack to later bounds: burning sigma > |a| early lightens the
+    vehicle and loosens the later upper bounds, and the plans stop being tight
+    (sigma > |a|, fuel burned without thrust).
 
     Returns
     -------
@@ -254,23 +262,14 @@ def _solve_sparse(model, xi, Np, zeta_nom, d, bias, c, reserve, xi_target, W, al
     beq = np.concatenate([beq, -xi_target])
     # Linear inequalities, s = b - A x >= 0.
     c2, c1 = c
-    zi = 2 * d
     rows, cols, vals, b = [], [], [], []
     r = 0
-    for sign, ck in ((1.0, c2), (-1.0, c1)):
-        # sigma_k + c2 zeta_k <= c2 (1 + zeta_nom_k);  -sigma_k - c1 zeta_k <= -c1 (1 + zeta_nom_k)
+    for sign, ck in ((1.0, c2), (-1.0, c1)):          # sigma_k <= c2_k, -sigma_k <= -c1_k
         for k in range(Np):
             rows.append(r)
             cols.append(iu[k] + d)
             vals.append(sign)
-            rhs = sign * ck[k] * (1.0 + zeta_nom[k])
-            if k == 0:
-                rhs -= sign * ck[k] * xi[zi]
-            else:
-                rows.append(r)
-                cols.append(iz[k - 1] + zi)
-                vals.append(sign * ck[k])
-            b.append(rhs)
+            b.append(sign * ck[k])
             r += 1
     for row, sign in _altitude_rows(altitude, d):
         for k in range(Np):                  # sign * z_{k+1}[row] <= 0
@@ -279,11 +278,11 @@ def _solve_sparse(model, xi, Np, zeta_nom, d, bias, c, reserve, xi_target, W, al
             vals.append(sign)
             b.append(0.0)
             r += 1
-    if d == 1:                               # vertical thrust points up: -a_k <= 0
+    if d == 1:              # vertical thrust points up: sigma_k - a_k <= 0, so a_k = sigma_k
         for k in range(Np):
-            rows.append(r)
-            cols.append(iu[k])
-            vals.append(-1.0)
+            rows += [r, r]
+            cols += [iu[k] + d, iu[k]]
+            vals += [1.0, -1.0]
             b.append(0.0)
             r += 1
     # The first move's use of the reserve, s >= sigma_0 - (1 - r) T_max / m, s >= 0.
@@ -334,15 +333,13 @@ def _solve_dense(cache, model, xi, Np, zeta_nom, d, bias, c, reserve, xi_target,
     P = sparse.triu(P).tocsc()
     Aeq = np.hstack([-S, np.eye(2 * d), np.zeros((2 * d, 1))])     # e - S U = s0
     c2, c1 = c
-    Zk, zk0 = Bk[:Np, 2 * d], free[:Np, 2 * d]
     E = np.zeros((Np, nU))
     E[np.arange(Np), isig] = 1.0
-    blocks = [(E + c2[:, None] * Zk, c2 * (1 + zeta_nom[:Np]) - c2 * zk0),
-              (-E - c1[:, None] * Zk, -c1 * (1 + zeta_nom[:Np]) + c1 * zk0)]
+    blocks = [(E, c2), (-E, -c1)]                # sigma_k <= c2_k, -sigma_k <= -c1_k
     for row, sign in _altitude_rows(altitude, d):       # sign * z_k[row] <= 0, k >= 1
         blocks.append((sign * Bk[1:, row], -sign * free[1:, row]))
-    if d == 1:
-        Ea = np.zeros((Np, nU))
+    if d == 1:                                # sigma_k - a_k <= 0: a_k = sigma_k >= 0
+        Ea = E.copy()
         Ea[np.arange(Np), np.arange(Np) * m] = -1.0
         blocks.append((Ea, np.zeros(Np)))
     Ain = np.vstack([blk[0] for blk in blocks])

@@ -1,0 +1,131 @@
+"""The landing SOCP's plans: the slack is the thrust magnitude, the path stays above ground,
+and the controller refuses models and parameters that do not belong to its lander."""
+
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu.landing import koopman as lk
+
+
+@pytest.fixture(scope="module")
+def vertical():
+    return ke.VerticalLander()
+
+
+@pytest.fixture(scope="module")
+def planar():
+    return ke.PlanarLander()
+
+
+@pytest.fixture(scope="module")
+def vertical_model(vertical):
+    return lk.fit_landing_model(vertical, dt=0.5, seed=0)
+
+
+@pytest.fixture(scope="module")
+def planar_model(planar):
+    return lk.fit_landing_model(planar, dt=0.5, seed=0)
+
+
+def fly(ctrl, x0, t_max=60.0):
+    """The receding-horizon loop by hand: every plan and the flown states, substeps included."""
+    lander = ctrl.lander
+    x = lander.check_state(x0).copy()
+    ctrl.reset(x)
+    plans, path = [ctrl.plan], [x.copy()]
+    for _ in range(int(t_max / ctrl.dt)):
+        u = ctrl.control(x)
+        plans.append(ctrl.plan)
+        for _ in range(20):                  # the flown path between control instants
+            x_new, tau, _, event = lander.advance(x, u, ctrl.dt / 20)
+            path.append(x_new.copy())
+            x = x_new
+            if event == "touchdown":
+                return plans, np.array(path).T
+    raise AssertionError("no touchdown")
+
+
+def path_minimum(plan, d, dt):
+    """Lowest altitude of each planned interval with the velocity linear in time between
+    nodes (the thrust acceleration held): h(t) = h_k + v_k t + (v_k+1 - v_k) t^2 / (2 dt)."""
+    h, v = plan.Z[d - 1], plan.Z[2 * d - 1]
+    low = np.minimum(h[:-1], h[1:])
+    dip = (v[:-1] < 0) & (v[1:] > 0)
+    t = -v[:-1] * dt / np.where(dip, v[1:] - v[:-1], 1.0)
+    inner = h[:-1] + v[:-1] * t + (v[1:] - v[:-1]) * t ** 2 / (2 * dt)
+    return np.where(dip, np.minimum(low, inner), low)
+
+
+# ------------------------------------------------------------------ the slack is |a|
+def test_vertical_model_has_the_known_input_structure(vertical_model, vertical):
+    """sigma acts only on ln m (zeta' = -sigma / (Isp g0)), and a not at all on ln m."""
+    B = vertical_model.B
+    assert np.all(B[np.arange(B.shape[0]) != 2, 1] == 0.0)
+    assert B[2, 0] == 0.0
+    # fitted by least squares: -alpha dt up to the second-order term of ln(1 - alpha |T| dt / m)
+    assert np.isclose(B[2, 1], -vertical.params.alpha * 0.5, rtol=3e-3)
+
+
+def test_vertical_plans_have_sigma_equal_to_thrust(vertical_model, vertical):
+    """In every plan of a vertical landing sigma_k = |a_k| (cond(G) ~ 4e14 let EDMD split
+    the thrust effect between a and sigma, and the SOCP inflate sigma)."""
+    ctrl = lk.KoopmanLandingMPC(vertical_model, vertical)
+    plans, _ = fly(ctrl, vertical.reference_initial_state())
+    for plan in plans:
+        a, sigma = plan.U[0], plan.U[1]
+        assert np.all(sigma - np.abs(a) <= 1e-4 * sigma + 1e-6), (sigma - np.abs(a)).max()
+
+
+# ------------------------------------------------------------------ above ground
+@pytest.mark.parametrize("kind", ["vertical", "planar"])
+def test_planned_and_flown_paths_stay_above_ground(kind, vertical, planar, vertical_model,
+                                                   planar_model):
+    """Not only the nodes: the planned path between nodes and the flown path (20 substeps
+    per period) stay above ground until touchdown."""
+    lander, model = (vertical, vertical_model) if kind == "vertical" else (planar, planar_model)
+    ctrl = lk.KoopmanLandingMPC(model, lander)
+    plans, path = fly(ctrl, lander.reference_initial_state())
+    d = lander.n_dims
+    for plan in plans:
+        if plan.status.startswith("fallback"):
+            continue
+        assert path_minimum(plan, d, ctrl.dt).min() >= -1e-3
+        assert np.all(plan.Z[2 * d - 1, 1:] <= 1e-6)           # the "path" rule: no climb
+    assert path[d - 1, :-1].min() > 0.0
+
+
+# ------------------------------------------------------------------ compatibility, bounds
+def test_controller_refuses_a_model_of_another_vehicle(vertical_model):
+    mars = ke.VerticalLander(ke.LanderParams(rho0=0.0, g=3.71))
+    with pytest.raises(ValueError, match="LanderParams"):
+        lk.KoopmanLandingMPC(vertical_model, mars)
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"target": np.nan}, "target"),
+    ({"touchdown_speed": np.inf}, "touchdown_speed"),
+    ({"terminal_weight": (np.nan, 1.0)}, "terminal_weight"),
+    ({"horizon_range": (1.0, np.inf)}, "horizon_range"),
+    ({"reserve": np.nan}, "reserve"),
+    ({"smoothing": -1.0}, "smoothing"),
+    ({"altitude": "ground"}, "altitude"),
+    ({"on_failure": "ignore"}, "on_failure"),
+])
+def test_controller_refuses_bad_parameters(planar_model, planar, kw, name):
+    with pytest.raises(ValueError, match=name):
+        lk.KoopmanLandingMPC(planar_model, planar, **kw)
+
+
+@pytest.mark.parametrize("envelope, name", [
+    ({"altitude": (-100.0, 3000.0)}, "altitude"),
+    ({"mass": (55e3, 49e3)}, "mass"),
+    ({"mass": (40e3, 55e3)}, "mass"),
+    ({"speed": (300.0, 100.0)}, "speed"),
+    ({"speed": (-10.0, 100.0)}, "speed"),
+    ({"downrange": (0.0, np.nan)}, "downrange"),
+    ({"altitude": 3000.0}, "altitude"),
+])
+def test_landing_data_refuses_bad_envelopes(planar, envelope, name):
+    with pytest.raises(ValueError, match=name):
+        lk.landing_data(planar, n_traj=5, n_steps=2, envelope=envelope)
