@@ -15,18 +15,28 @@ import numpy as np
 from .._validation import ShapeError, as_array, check_positive
 from ..systems.lander import LandingRun
 from .controller import KoopmanLandingMPC
+from .horizon import time_to_go_range
 from .reference import fuel_optimal
 from .score import campaign_summary, score
 
 __all__ = ["land", "CampaignResult", "optimum_for", "run_campaign"]
 
 
-def land(controller: KoopmanLandingMPC, x0, *, t_max: float = 60.0) -> LandingRun:
+def land(controller: KoopmanLandingMPC, x0, *, t_max: float | None = None) -> LandingRun:
     """Fly one landing: ``controller.reset(x0)`` and then the receding-horizon loop
     (Algorithm 1) on the controller's lander until touchdown, an empty tank or ``t_max``.
 
     The plant is :meth:`Lander.advance` (RK4 over each period, thrust saturation, the
     touchdown instant found inside the period).
+
+    Parameters
+    ----------
+    controller : KoopmanLandingMPC
+    x0 : array, shape (n,)
+        Physical start state.
+    t_max : float, optional
+        Time limit, s (default: 1.25 times the tank's burn time at the lowest thrust,
+        :func:`~koopedu.landing.time_to_go_range`; the run ends earlier when the tank is dry).
 
     Returns
     -------
@@ -38,8 +48,11 @@ def land(controller: KoopmanLandingMPC, x0, *, t_max: float = 60.0) -> LandingRu
         raise ValueError(f"`controller` must be a KoopmanLandingMPC, got "
                          f"{type(controller).__name__}")
     lander = controller.lander
+    x0 = lander.check_state(x0, "x0")
+    if t_max is None:                       # the tank's burn time at the lowest thrust, + 25 %
+        t_max = 1.25 * time_to_go_range(lander, x0)[1]
     t_max = check_positive(t_max, "t_max")
-    x = lander.check_state(x0, "x0").copy()
+    x = x0.copy()
     controller.reset(x)
     search_time = float(sum(controller.solve_times))
     run = lander.simulate_until_touchdown(x, lambda t, x: controller.control(x), controller.dt,
@@ -96,7 +109,7 @@ def optimum_for(lander, x0, *, t_go_hint: float | None = None, **kwargs):
 
 
 def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
-                 t_max: float = 60.0) -> CampaignResult:
+                 t_max: float | None = None) -> CampaignResult:
     """Land from each column of ``x0s`` and score each run against its own optimum.
 
     Parameters
@@ -108,8 +121,8 @@ def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
     optimum : bool
         Compute each start's fuel-optimal plan (:func:`optimum_for`) and score against it;
         False scores without an optimum (no fuel gap).
-    t_max : float
-        Time limit per landing, s.
+    t_max : float, optional
+        Time limit per landing, s (default as in :func:`land`).
 
     Returns
     -------

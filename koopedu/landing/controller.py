@@ -118,7 +118,7 @@ class KoopmanLandingMPC:
     def __init__(self, model, lander, *, target: float | None = None, reserve: float = 0.05,
                  shrink_horizon: bool = True, bias_correction: bool = True,
                  bias_gain: float = 0.5, terminal_weight=(10.0, 10.0),
-                 touchdown_speed: float = 0.5, horizon_range=(4.0, 40.0), altitude: str = "path",
+                 touchdown_speed: float = 0.5, horizon_range=None, altitude: str = "path",
                  form: str = "sparse", reserve_in_search: bool = True,
                  horizon_slack: int = 0, reserve_penalty: float = 2.0,
                  smoothing: float = 0.01, final_window: int = 4, max_extensions: int = 4,

@@ -27,8 +27,8 @@ def landing_envelope(lander, x0s=None, *, target: float | None = None) -> dict:
     - altitude 0 .. 1.15 h0 + 50 m; mass m_dry .. m0 (the start's mass);
     - planar: speed 0 .. 1.15 V0; flight-path angle from min(gamma0, -90) - 25 deg to
       max(gamma0, -90) + 20 deg (the path turns from gamma0 to the vertical at
-      touchdown) and, for a start that moves away from the pad (a divert), down to the
-      mirror angle -180 - gamma0 - 25 deg (it comes back toward the pad); downrange from
+      touchdown) and, for a start that moves away from the pad (a divert), down to
+      -185 deg (it comes back toward the pad in level flight, 5 deg margin); downrange from
       min(x0, pad) - c to max(x0, pad) + c with c = 0.1 max(h0, |x0 - pad|), widened on the
       far side of a divert by v_x0^2 / (T_max / m0) (twice the stopping distance at full
       horizontal thrust); thrust directions within 35 deg of retrograde, widened by the
@@ -75,7 +75,7 @@ def landing_envelope(lander, x0s=None, *, target: float | None = None) -> dict:
     away = vx * (pad - s0) < 0                       # horizontal velocity away from the pad
     lo, hi = min(gam.min(), -90.0) - 25.0, max(gam.max(), -90.0) + 20.0
     if np.any(away):
-        lo = min(lo, float((-180.0 - gam[away]).min()) - 25.0)
+        lo = -185.0                            # it comes back in level flight (+5 deg)
     c = 0.1 * max(float(h0.max()), float(np.abs(s0 - pad).max()))
     over = np.where(away, vx ** 2 / (p.thrust_max / m0), 0.0)
     left = min(float(s0.min()), pad) - c - float(over[vx < 0].max(initial=0.0))

@@ -1,0 +1,92 @@
+"""The landing controller's defaults come from the vehicle, the start and the pad: it lands
+a second vehicle (a Mars lander that must divert) that the convex reference lands."""
+
+import numpy as np
+import pytest
+
+import koopedu as ke
+from koopedu.landing import koopman as lk
+from koopedu.landing import vehicles
+
+
+@pytest.fixture(scope="module")
+def mars():
+    return vehicles.mars_lander()
+
+
+@pytest.fixture(scope="module")
+def mars_case(mars):
+    x0 = vehicles.mars_divert_state(mars)
+    return x0, ke.landing.fuel_optimal(mars, x0, target=vehicles.MARS_PAD)
+
+
+def test_mars_vehicle_is_the_papers(mars):
+    p = mars.params
+    assert np.isclose(p.thrust_max / p.thrust_min, 0.8 / 0.3)
+    assert np.isclose(p.thrust_max, 0.8 * 6 * 3100 * np.cos(np.deg2rad(27.0)))
+    assert p.rho0 == 0.0 and p.g == 3.7114 and p.m0 == 1905.0
+    x0 = vehicles.mars_divert_state(mars)
+    assert x0[2] * (vehicles.MARS_PAD - x0[0]) < 0          # moving away from the pad
+
+
+def in_box(env, lander, X, target):
+    """Which states (columns of X) lie inside the envelope's box."""
+    d = lander.n_dims
+    h, m = X[d - 1], X[-1]
+    ok = (env["altitude"][0] <= h) & (h <= env["altitude"][1] + 1e-9)
+    ok &= (env["mass"][0] <= m + 1e-9) & (m <= env["mass"][1] + 1e-9)
+    if d == 1:
+        return ok & (env["velocity"][0] <= X[1]) & (X[1] <= env["velocity"][1])
+    V = np.hypot(X[2], X[3])
+    gam = np.rad2deg(np.arctan2(X[3], X[2]))
+    gam = np.where(gam > 90.0, gam - 360.0, gam)          # level flight toward -x: -180 deg
+    ok &= V <= env["speed"][1]
+    ok &= (env["flight_path_angle_deg"][0] <= gam) | (V < 5.0)
+    ok &= (gam <= env["flight_path_angle_deg"][1]) | (V < 5.0)
+    return ok & (env["downrange"][0] <= X[0]) & (X[0] <= env["downrange"][1])
+
+
+@pytest.mark.parametrize("kind", ["default", "mars"])
+def test_time_range_contains_the_optimum(kind, mars, mars_case):
+    if kind == "mars":
+        lander, (x0, plan) = mars, mars_case
+    else:
+        lander = ke.PlanarLander()
+        x0 = lander.reference_initial_state()
+        plan = ke.landing.fuel_optimal(lander, x0)
+    t_lo, t_hi = lk.time_to_go_range(lander, x0)
+    assert t_lo < plan.t_f < t_hi
+
+
+def test_envelope_contains_the_optimal_landing():
+    """The default start's training box holds every state of its fuel-optimal landing, and
+    the optimum's thrust lies within the sampled spread about retrograde."""
+    lander = ke.PlanarLander()
+    x0 = lander.reference_initial_state()
+    plan = ke.landing.fuel_optimal(lander, x0)
+    env = lk.landing_envelope(lander, x0, target=lander.reference_target)
+    assert np.all(in_box(env, lander, plan.x, lander.reference_target))
+    v = plan.x[2:4, :-1]
+    fast = np.hypot(*v) > 5.0
+    retro = np.arctan2(-v[1], -v[0])
+    ang = np.arctan2(plan.thrust[1], plan.thrust[0])[:v.shape[1]]
+    off = np.rad2deg(np.abs((ang - retro + np.pi) % (2 * np.pi) - np.pi))
+    assert off[fast].max() <= env["thrust_angle_deg"][1]
+
+
+def test_the_mars_lander_lands_with_default_settings(mars, mars_case):
+    """Fitted and flown with no scenario-specific setting: lands softly on the pad within
+    5 % of the fuel-optimal reference from the same start."""
+    x0, plan = mars_case
+    model = lk.fit_landing_model(mars, x0s=x0, target=vehicles.MARS_PAD)
+    ctrl = lk.KoopmanLandingMPC(model, mars, target=vehicles.MARS_PAD)
+    run = lk.land(ctrl, x0)
+    rep = ke.landing.score(run, optimum=plan)
+    assert rep.success, rep.failures
+    assert 0.0 < rep.fuel_gap_pct <= 5.0, rep.fuel_gap_pct
+    assert run.info["t_go_initial"] > 40.0           # beyond the old hard-coded 4-40 s range
+    # the flown states lie in the training box derived from the start and the pad (the
+    # vehicle turns around: level flight toward the pad at the far end of the box)
+    env = lk.landing_envelope(mars, x0, target=vehicles.MARS_PAD)
+    assert np.all(in_box(env, mars, run.x, vehicles.MARS_PAD))
+    assert run.x[0].max() > x0[0] + 100.0           # it diverts: first away, then back
