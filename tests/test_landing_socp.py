@@ -129,3 +129,49 @@ def test_controller_refuses_bad_parameters(planar_model, planar, kw, name):
 def test_landing_data_refuses_bad_envelopes(planar, envelope, name):
     with pytest.raises(ValueError, match=name):
         lk.landing_data(planar, n_traj=5, n_steps=2, envelope=envelope)
+
+
+# ------------------------------------------------------------------ the controller protocol
+def test_the_landing_controller_follows_the_mpc_protocol(vertical_model, vertical):
+    """closed_loop drives KoopmanLandingMPC itself (reset(x0), control(x, None), last), and
+    land() is that run; last is an MPCSolution whose columns are time."""
+    ctrl = lk.KoopmanLandingMPC(vertical_model, vertical)
+    x0 = vertical.reference_initial_state()
+    run = ke.closed_loop(vertical, ctrl, x0, None, 120, ctrl.dt, progress=False)
+    assert run.event == "touchdown" and ke.landing.score(run).success
+    sol = ctrl.last
+    assert isinstance(sol, ke.MPCSolution) and sol.ok
+    horizon = ctrl.horizons[-1]
+    assert sol.u.shape == (1, horizon) and sol.y_pred.shape == (3, horizon + 1)
+    assert np.allclose(vertical.saturate(sol.u0), run.u[:, -1])      # the applied first move
+    ref = lk.land(ctrl, x0)
+    np.testing.assert_allclose(ref.x, run.x, rtol=1e-9, atol=1e-6)
+    assert ref.info["t_go_initial"] == ctrl.np_initial * ctrl.dt
+    with pytest.raises(ValueError, match="y_ref"):
+        ctrl.control(x0, np.zeros((1, 3)))
+
+
+def test_a_failed_solve_raises_mpcfailure_or_falls_back(vertical_model, vertical, monkeypatch):
+    """When the SOCP fails (even without the altitude rows): MPCFailure carrying the record
+    of the failed solve, or with on_failure='fallback' the previous plan shifted by one."""
+    from koopedu.landing import controller as module
+
+    x0 = vertical.reference_initial_state()
+    ctrl = lk.KoopmanLandingMPC(vertical_model, vertical)
+    fb = lk.KoopmanLandingMPC(vertical_model, vertical, on_failure="fallback")
+    ctrl.reset(x0)
+    fb.reset(x0)
+    first = fb.plan
+
+    def failing(model, xi, Np, zeta_nom, **kw):
+        return module.SOCPPlan(np.zeros((2, Np)), np.zeros((model.n_lift, Np + 1)), np.nan,
+                               "PrimalInfeasible")
+
+    monkeypatch.setattr(module, "solve_socp", failing)
+    with pytest.raises(ke.MPCFailure, match="PrimalInfeasible") as err:
+        ctrl.control(x0)
+    assert not err.value.solution.ok and np.all(np.isnan(err.value.solution.u))
+    u = fb.control(x0)
+    assert fb.last.fallback and not fb.last.ok
+    assert fb.last.u.shape == (1, first.U.shape[1] - 1)
+    assert np.allclose(u, vertical.saturate(first.U[0, 1] * x0[-1]))    # a_1 times the mass now

@@ -33,7 +33,7 @@ def in_box(env, lander, X, target):
     """Which states (columns of X) lie inside the envelope's box."""
     d = lander.n_dims
     h, m = X[d - 1], X[-1]
-    ok = (env["altitude"][0] <= h) & (h <= env["altitude"][1] + 1e-9)
+    ok = (env["altitude"][0] - 1e-9 <= h) & (h <= env["altitude"][1] + 1e-9)   # round-off
     ok &= (env["mass"][0] <= m + 1e-9) & (m <= env["mass"][1] + 1e-9)
     if d == 1:
         return ok & (env["velocity"][0] <= X[1]) & (X[1] <= env["velocity"][1])

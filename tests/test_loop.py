@@ -356,7 +356,7 @@ class _LandingProtocol:
 
     def control(self, x, y_ref):
         u = self.ctrl.control(x)
-        self.last = ke.MPCSolution(u=u[:, None], y_pred=np.zeros((0, self.ctrl.Np + 1)),
+        self.last = ke.MPCSolution(u=u[:, None], y_pred=np.zeros((0, self.ctrl.horizon + 1)),
                                    status=self.ctrl.statuses[-1], ok=True, solve_time=0.0)
         return u
 

@@ -7,13 +7,13 @@ reference from the same start (:func:`koopedu.landing.fuel_optimal`).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .._validation import ShapeError, as_array, check_positive
-from ..systems.lander import LandingRun
+from ..loop import closed_loop
+from ..run import Run
 from .controller import KoopmanLandingMPC
 from .horizon import time_to_go_range
 from .reference import fuel_optimal
@@ -22,12 +22,13 @@ from .score import campaign_summary, score
 __all__ = ["land", "CampaignResult", "optimum_for", "run_campaign"]
 
 
-def land(controller: KoopmanLandingMPC, x0, *, t_max: float | None = None) -> LandingRun:
-    """Fly one landing: ``controller.reset(x0)`` and then the receding-horizon loop
-    (Algorithm 1) on the controller's lander until touchdown, an empty tank or ``t_max``.
+def land(controller: KoopmanLandingMPC, x0, *, t_max: float | None = None) -> Run:
+    """Fly one landing: :func:`koopedu.closed_loop` of the controller on its own lander
+    (Algorithm 1; ``controller.reset(x0)`` searches t_go) until touchdown, an empty tank or
+    ``t_max``.
 
     The plant is :meth:`Lander.advance` (RK4 over each period, thrust saturation, the
-    touchdown instant found inside the period).
+    events found inside the period).
 
     Parameters
     ----------
@@ -40,9 +41,11 @@ def land(controller: KoopmanLandingMPC, x0, *, t_max: float | None = None) -> La
 
     Returns
     -------
-    LandingRun
-        With ``solve_times`` (s per control step) and ``info`` holding the horizons, the
-        solver statuses, the initial t_go and the t_go search costs.
+    Run
+        The landing record (``LandingRun`` is the same class), with ``solve_times`` (s per
+        control step) and ``info`` holding, besides the loop's entries, the horizons, the
+        solver statuses, ``np_initial``, ``t_go_initial`` (s), ``t_go_search`` (cost per
+        horizon tried), ``search_time`` (s) and the final ``bias``.
     """
     if not isinstance(controller, KoopmanLandingMPC):
         raise ValueError(f"`controller` must be a KoopmanLandingMPC, got "
@@ -52,18 +55,15 @@ def land(controller: KoopmanLandingMPC, x0, *, t_max: float | None = None) -> La
     if t_max is None:                       # the tank's burn time at the lowest thrust, + 25 %
         t_max = 1.25 * time_to_go_range(lander, x0)[1]
     t_max = check_positive(t_max, "t_max")
-    x = x0.copy()
-    controller.reset(x)
-    search_time = float(sum(controller.solve_times))
-    run = lander.simulate_until_touchdown(x, lambda t, x: controller.control(x), controller.dt,
-                                          t_max=t_max, stop_on_empty_tank=True,
-                                          target=controller.target)
-    info = {"horizons": list(controller.horizons), "statuses": list(controller.statuses),
-            "np_initial": controller.np_initial,
-            "t_go_initial": controller.np_initial * controller.dt,
-            "t_go_search": dict(controller.t_go_search), "search_time": search_time,
-            "bias": controller.bias.copy()}
-    return dataclasses.replace(run, solve_times=np.asarray(controller.step_times), info=info)
+    n_steps = int(np.ceil(t_max / controller.dt - 1e-9))
+    run = closed_loop(lander, controller, x0, None, n_steps, controller.dt, progress=False)
+    run.info.update({"horizons": list(controller.horizons),
+                     "statuses": list(controller.statuses),
+                     "np_initial": controller.np_initial,
+                     "t_go_initial": controller.np_initial * controller.dt,
+                     "t_go_search": dict(controller.t_go_search),
+                     "search_time": controller.search_time, "bias": controller.bias.copy()})
+    return run
 
 
 @dataclass
@@ -73,7 +73,7 @@ class CampaignResult:
     Attributes
     ----------
     x0s : array, shape (n, K)
-    runs : list of LandingRun
+    runs : list of Run
     plans : list of LandingPlan or None
         The fuel-optimal reference of each start (:func:`koopedu.landing.fuel_optimal`).
     reports : list of LandingReport

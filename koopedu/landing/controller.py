@@ -112,7 +112,7 @@ class KoopmanLandingMPC:
     ``"fallback:..."``. Attributes after a run: ``last`` (MPCSolution of the last step),
     ``plan`` (the last :class:`~koopedu.landing.socp.SOCPPlan`), ``horizons``,
     ``statuses``, ``step_times`` (s per control step), ``bias`` (d_hat), ``t_go_search``
-    (cost per horizon tried at the start).
+    (cost per horizon tried at the start), ``search_time`` (s, the search in reset).
     """
 
     def __init__(self, model, lander, *, target: float | None = None, reserve: float = 0.05,
@@ -185,6 +185,7 @@ class KoopmanLandingMPC:
         self._cache: dict = {}
         self.np_initial: int | None = None
         self.t_go_search: dict = {}
+        self.search_time = 0.0
         self.reset_state()
 
     # ------------------------------------------------------------------ helpers
@@ -320,9 +321,11 @@ class KoopmanLandingMPC:
         x0 = self.lander.check_state(x0, "x0")
         self.reset_state()
         xi = log_mass_state(x0)
+        t0 = time.perf_counter()
         self.horizon = self.search_horizon(xi)
         self.np_initial = self.horizon
         self.plan = self._solve_twice(xi, self.horizon)
+        self.search_time = time.perf_counter() - t0
         return self.horizon
 
     def _plan_from(self, xi, Np) -> SOCPPlan:
@@ -398,7 +401,8 @@ class KoopmanLandingMPC:
         else:
             failed = self._solution(plan, xi, plan.status, fallback=True)
             if self.on_failure == "raise" or self.plan is None or self.plan.U.shape[1] < 2:
-                failed.fallback = False
+                failed.fallback = False               # no input at all, never a garbage one
+                failed.u = np.full_like(failed.u, np.nan)
                 self.last = failed
                 raise MPCFailure(f"KoopmanLandingMPC: the landing SOCP failed with status "
                                  f"{plan.status!r}; pass on_failure='fallback' to apply the "
