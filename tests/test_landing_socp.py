@@ -77,6 +77,21 @@ def test_vertical_plans_have_sigma_equal_to_thrust(vertical_model, vertical):
         assert np.all(sigma - np.abs(a) <= 1e-4 * sigma + 1e-6), (sigma - np.abs(a)).max()
 
 
+@pytest.mark.parametrize("kind", ["vertical", "planar"])
+def test_one_step_velocity_error_is_below_one_percent_of_full_thrust(kind, vertical, planar,
+                                                                     vertical_model,
+                                                                     planar_model):
+    """On fresh data the predictor's one-step velocity error is < 1 % of T_max dt / m (the
+    reserve's docstring relies on it)."""
+    lander, model = (vertical, vertical_model) if kind == "vertical" else (planar, planar_model)
+    test = lk.landing_data(lander, n_traj=200, n_steps=12, seed=7)
+    d = lander.n_dims
+    pred = model.A @ model.lift(test.X) + model.B @ test.U
+    err = np.linalg.norm(pred[d:2 * d] - test.Y[d:2 * d], axis=0)
+    full = lander.params.thrust_max / np.exp(test.X[-1]) * model.dt
+    assert np.max(err / full) < 0.01
+
+
 # ------------------------------------------------------------------ above ground
 @pytest.mark.parametrize("kind", ["vertical", "planar"])
 def test_planned_and_flown_paths_stay_above_ground(kind, vertical, planar, vertical_model,
@@ -100,6 +115,7 @@ def test_controller_refuses_a_model_of_another_vehicle(vertical_model):
     mars = ke.VerticalLander(ke.LanderParams(rho0=0.0, g=3.71))
     with pytest.raises(ValueError, match="LanderParams"):
         lk.KoopmanLandingMPC(vertical_model, mars)
+    lk.KoopmanLandingMPC(vertical_model, mars, strict_params=False)      # on purpose
 
 
 @pytest.mark.parametrize("kw, name", [

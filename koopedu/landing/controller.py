@@ -61,7 +61,11 @@ class KoopmanLandingMPC:
         Downrange of the pad, m (planar; default ``lander.reference_target``).
     reserve : float
         Thrust reserve r in [0, 0.5): moves k >= 1 of every plan may use at most
-        (1 - r) T_max; the first move may use T_max.
+        (1 - r) T_max; the first move may use T_max. The reserve is feedback authority for
+        the final burn, not a margin for model error (the fitted model's one-step velocity
+        error is below 1 % of the full-thrust velocity change, a test checks it): with
+        r = 0 the landings touch down too fast, and every per cent of reserve lengthens the
+        plan and costs fuel (``benchmarks/landing.py`` measures both).
     shrink_horizon : bool
         Time to go falls by dt per step (True, the landing rule) or stays fixed (False).
     bias_correction : bool
@@ -101,6 +105,11 @@ class KoopmanLandingMPC:
     on_failure : {"raise", "fallback"}
         When a solve fails even without the altitude rows: raise :class:`MPCFailure`, or
         apply the previous plan shifted by one period.
+    strict_params : bool
+        Refuse (default) a model whose lift was built for other :class:`LanderParams`
+        than ``lander``'s. False accepts it on purpose, to study model error (a model
+        fitted with the wrong gravity flying the true vehicle); the thrust bounds are
+        always the lander's.
 
     Notes
     -----
@@ -115,14 +124,14 @@ class KoopmanLandingMPC:
     (cost per horizon tried at the start), ``search_time`` (s, the search in reset).
     """
 
-    def __init__(self, model, lander, *, target: float | None = None, reserve: float = 0.05,
+    def __init__(self, model, lander, *, target: float | None = None, reserve: float = 0.02,
                  shrink_horizon: bool = True, bias_correction: bool = True,
                  bias_gain: float = 0.5, terminal_weight=(10.0, 10.0),
                  touchdown_speed: float = 0.5, horizon_range=None, altitude: str = "path",
                  form: str = "sparse", reserve_in_search: bool = True,
                  horizon_slack: int = 0, reserve_penalty: float = 2.0,
                  smoothing: float = 0.01, final_window: int = 4, max_extensions: int = 4,
-                 on_failure: str = "raise"):
+                 on_failure: str = "raise", strict_params: bool = True):
         if not isinstance(model, KoopmanPredictor):
             raise ValueError(f"`model` must be a KoopmanPredictor (see fit_landing_model), got "
                              f"{type(model).__name__}")
@@ -134,7 +143,7 @@ class KoopmanLandingMPC:
                              f"(d = {d}); see fit_landing_model")
         if not model.lift.include_state:
             raise ValueError("`model.lift` must include the state (include_state=True)")
-        if model.lift.params != lander.params:
+        if strict_params and model.lift.params != lander.params:
             raise ValueError("`model` was fitted for other LanderParams than `lander`'s "
                              f"(model: {model.lift.params}, lander: {lander.params}); fit it "
                              "with fit_landing_model(lander)")
