@@ -2,7 +2,7 @@
 lift's drag observables and the shrinking-horizon rule.
 
 Each check compares the learner's function with koopedu's reference
-(:mod:`koopedu.landing.koopman`) on seeded random inputs and says which tolerance it used.
+(:mod:`koopedu.landing.lift`, :mod:`koopedu.landing.horizon`) on seeded random inputs and says which tolerance it used.
 See :mod:`koopedu.checks._core`.
 """
 
@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..landing.koopman import LanderLift, horizon_schedule
-from ..landing.koopman import fuel_from_slack as _fuel_reference
+from ..landing.horizon import horizon_schedule
+from ..landing.lift import LanderLift
+from ..landing.lift import fuel_from_slack as _fuel_reference
 from ..systems.lander import LanderParams, PlanarLander, VerticalLander
 from ._core import CheckReport, run_check
 
@@ -108,7 +109,7 @@ def drag_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 def horizon_rule(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(n_start, n_steps) -> Np`` (int array of shape (n_steps,)), the
     shrinking horizon: Np_k = max(n_start - k, 1). Compared with
-    :func:`koopedu.landing.koopman.horizon_schedule` (exact)."""
+    :func:`koopedu.landing.horizon.horizon_schedule` (exact)."""
     rng = np.random.default_rng(seed)
 
     def body(case):

@@ -8,6 +8,8 @@
   :func:`run_campaign` over dispersed starts; one idea per module: ``lift`` (coordinates
   and lift), ``model`` (data and EDMD fit), ``socp`` (the SOCP, pure functions),
   ``horizon`` (time-to-go rule), ``controller``, ``campaign`` (``koopman`` gathers them).
+- :mod:`~koopedu.landing.vehicles`: a second vehicle, the Mars lander of Acikmese and
+  Ploen (2007), with a start that must divert.
 - :func:`score`: touchdown speed, miss distance, fuel, fuel gap to the optimum, success
   (a :class:`LandingReport`); :func:`dispersed_initial_states` and
   :func:`campaign_summary` for dispersion campaigns.
@@ -17,6 +19,7 @@ The plant and its run record live in :mod:`koopedu.systems.lander`
 """
 
 from ..systems.lander import EVENTS, LandingRun
+from . import vehicles
 from .koopman import (
     CampaignResult,
     KoopmanLandingMPC,
@@ -52,6 +55,9 @@ __all__ = [
     "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT",
     # the Koopman MPC lander (koopman.py)
     "log_mass_state", "physical_state", "LanderLift", "landing_envelope", "landing_data",
-    "fit_landing_model", "horizon_schedule", "time_to_go_range", "fuel_from_slack", "KoopmanLandingMPC", "land",
+    "fit_landing_model", "horizon_schedule", "time_to_go_range", "fuel_from_slack",
+    "KoopmanLandingMPC", "land",
     "CampaignResult", "optimum_for", "run_campaign",
+    # a second vehicle
+    "vehicles",
 ]
