@@ -90,3 +90,18 @@ def test_the_mars_lander_lands_with_default_settings(mars, mars_case):
     env = lk.landing_envelope(mars, x0, target=vehicles.MARS_PAD)
     assert np.all(in_box(env, mars, run.x, vehicles.MARS_PAD))
     assert run.x[0].max() > x0[0] + 100.0           # it diverts: first away, then back
+
+
+def test_default_start_envelope_is_the_documented_box():
+    """landing_envelope's docstring: for the default vehicle's reference start the box is
+    altitude 0..3500 m, speed 0..322 m/s, flight-path angle -115..-45 deg, downrange
+    -300..1300 m, thrust within 35 deg of retrograde; mass m_dry..m0."""
+    lander = ke.PlanarLander()
+    env = lk.landing_envelope(lander)
+    expected = {"altitude": (0.0, 3500.0), "speed": (0.0, 322.0),
+                "flight_path_angle_deg": (-115.0, -45.0), "downrange": (-300.0, 1300.0),
+                "thrust_angle_deg": (-35.0, 35.0), "mass": (49e3, 55e3)}
+    assert set(env) == set(expected)
+    for key, box in expected.items():
+        assert np.allclose(env[key], box), (key, env[key])
+    assert np.allclose(lk.landing_envelope(ke.VerticalLander())["velocity"], (-320.0, 20.0))
