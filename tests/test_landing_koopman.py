@@ -174,7 +174,8 @@ def test_dense_and_sparse_forms_agree(planar_model, planar):
 
 
 def test_nominal_planar_landing(planar_model, planar):
-    """REFERENCES.md s.4 start: lands softly on the pad within 10 % of the optimum's fuel."""
+    """The reference start (Wang and Song 2018): lands softly on the pad within 10 % of the
+    optimum's fuel."""
     ctrl = lk.KoopmanLandingMPC(planar_model, planar)
     x0 = planar.reference_initial_state()
     run = lk.land(ctrl, x0)
