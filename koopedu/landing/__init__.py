@@ -6,7 +6,7 @@
   Both return a :class:`LandingPlan`.
 - :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands, and
   :func:`run_campaign` over dispersed starts; one idea per module: ``lift`` (coordinates
-  and lift), ``model`` (data and EDMD fit), ``socp`` (the SOCP, pure functions),
+  and lift), ``model`` (data and EDMD fit), ``koopman_socp`` (the SOCP, pure functions),
   ``horizon`` (time-to-go rule), ``controller``, ``campaign`` (``koopman`` gathers them).
 - :mod:`~koopedu.landing.vehicles`: a second vehicle, the Mars lander of Acikmese and
   Ploen (2007), with a start that must divert.

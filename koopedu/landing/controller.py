@@ -1,6 +1,6 @@
 """The Koopman landing controller: receding-horizon SOCP on a fitted predictor (thesis 3.7).
 
-:class:`KoopmanLandingMPC` solves the landing SOCP (:mod:`koopedu.landing.socp`) every
+:class:`KoopmanLandingMPC` solves the landing SOCP (:mod:`koopedu.landing.koopman_socp`) every
 control period and applies the first move T = m a_0 (receding horizon, Algorithm 1).
 Three design rules make it land where a naive design crashes:
 
@@ -34,8 +34,8 @@ from .._validation import ShapeError, as_array, check_int, check_nonnegative, ch
 from ..edmd import KoopmanPredictor
 from ..mpc._common import MPCFailure, MPCSolution, check_on_failure
 from .horizon import time_to_go_range
+from .koopman_socp import SOCPPlan, solve_socp
 from .lift import LanderLift, _check_lander, log_mass_state, physical_state
-from .socp import SOCPPlan, solve_socp
 
 __all__ = ["KoopmanLandingMPC"]
 
@@ -82,14 +82,14 @@ class KoopmanLandingMPC:
         the lander and the start, :func:`~koopedu.landing.time_to_go_range` (the stopping
         time at full thrust to the burn time of the tank at the lowest thrust).
     altitude : {"path", "nodes"}
-        How the plan keeps above ground (:data:`koopedu.landing.socp.ALTITUDE_RULES`):
+        How the plan keeps above ground (:data:`koopedu.landing.koopman_socp.ALTITUDE_RULES`):
         "path" (default) keeps the continuous path between nodes above ground too.
     reserve_in_search : bool
         Apply the reserve also while searching t_go (default). With False, t_go is the
         time a full-thrust plan needs, too short for a plan that keeps the reserve: the
         closed loop then falls behind its plan and hovers at the end.
     form : {"sparse", "dense"}
-        How the prediction enters the SOCP (:mod:`koopedu.landing.socp`).
+        How the prediction enters the SOCP (:mod:`koopedu.landing.koopman_socp`).
     horizon_slack : int
         Also try horizons +1 .. +slack at every step and keep the cheapest (0: the strict
         shrinking rule; only used with ``shrink_horizon``).
@@ -119,7 +119,7 @@ class KoopmanLandingMPC:
     avoided within the thrust bounds) it is solved again without the altitude rows, so the
     vehicle lands as softly as the bounds allow, and the status is recorded as
     ``"fallback:..."``. Attributes after a run: ``last`` (MPCSolution of the last step),
-    ``plan`` (the last :class:`~koopedu.landing.socp.SOCPPlan`), ``horizons``,
+    ``plan`` (the last :class:`~koopedu.landing.koopman_socp.SOCPPlan`), ``horizons``,
     ``statuses``, ``step_times`` (s per control step), ``bias`` (d_hat), ``t_go_search``
     (cost per horizon tried at the start), ``search_time`` (s, the search in reset).
     """
