@@ -22,6 +22,8 @@ def test_fallback_keeps_a_working_function_and_replaces_a_stub(capsys):
         return scale * np.asarray(x)
 
     assert fallback(mine, reference, np.ones(3)) is mine
+    assert capsys.readouterr().out == "note: the cells below use your mine.\n"
+    assert fallback(mine, reference, np.ones(3), verbose=False) is mine
     assert capsys.readouterr().out == ""
     assert fallback(stub, reference, np.ones(3), scale=3.0) is reference
     assert "stub is not done yet" in capsys.readouterr().out
@@ -69,3 +71,55 @@ def test_run_check_reports_cases_and_learner_errors(capsys):
     assert not report and report.cases[-1].message == "it raises NotImplementedError"
     assert run_check("ex", lambda case: case("a", True), verbose=False).passed
     assert not run_check("ex", lambda case: None, verbose=False).passed  # no case: not passed
+
+
+def test_expect_notes_a_number_outside_its_band_and_raises_only_when_strict(capsys,
+                                                                             monkeypatch):
+    from koopedu.checks import expect
+
+    monkeypatch.delenv("KOOPEDU_STRICT", raising=False)
+    assert expect(5.0, 1, 10, what="x") is True
+    assert capsys.readouterr().out == ""
+    assert expect(50.0, 1, 10, what="free-run error", why="a smaller data set") is False
+    out = capsys.readouterr().out
+    assert "free-run error = 50 is outside its band [1, 10]" in out
+    assert "a smaller data set" in out
+    monkeypatch.setenv("KOOPEDU_STRICT", "1")
+    with pytest.raises(AssertionError, match="free-run error"):
+        expect(50.0, 1, 10, what="free-run error")
+    with pytest.raises(ValueError, match="`low`"):
+        expect(1.0, 2, 1, what="x")
+
+
+def _notebook(tmp_path, body: str, name="earlier.ipynb"):
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    imports = nbformat.v4.new_code_cell("import numpy as np")
+    imports.metadata["tags"] = ["imports"]
+    ex = nbformat.v4.new_code_cell(body)
+    ex.metadata["koopedu"] = {"check": "unitXX.twice", "function": "twice"}
+    other = nbformat.v4.new_code_cell("raise RuntimeError('a plain cell is not run')")
+    nb.cells = [imports, other, ex]
+    path = tmp_path / name
+    nbformat.write(nb, path)
+    return path
+
+
+def test_from_notebook_uses_the_learners_earlier_work_or_the_reference(tmp_path, capsys):
+    from koopedu.checks import from_notebook
+
+    def reference(x):
+        return 2 * np.asarray(x)
+
+    done = _notebook(tmp_path, "def twice(x):\n    return np.asarray(x) * 2.0\n")
+    fn = from_notebook(done, "twice", reference, np.ones(2))
+    assert fn is not reference and fn(3.0) == 6.0
+    assert "use your twice (from earlier.ipynb)" in capsys.readouterr().out
+    stub = _notebook(tmp_path, "def twice(x):\n    raise NotImplementedError()\n", "stub.ipynb")
+    assert from_notebook(stub, "twice", reference, np.ones(2)) is reference
+    assert "not done yet" in capsys.readouterr().out
+    assert from_notebook(tmp_path / "missing.ipynb", "twice", reference) is reference
+    assert "was not found" in capsys.readouterr().out
+    assert from_notebook(done, "thrice", reference) is reference
+    assert "defines no `thrice`" in capsys.readouterr().out

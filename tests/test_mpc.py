@@ -101,6 +101,30 @@ def test_constraint_matrices_encode_the_bounds():
         assert bool(np.all(L @ U + M @ z0 <= c)) == inside
 
 
+def test_constraint_matrices_block_order_is_the_documented_one():
+    """Rows grouped by bound, each block time-major: [u <= u_max; -u <= -u_min] for
+    i = 0..Np-1, then [y <= y_max; -y <= -y_min] for i = 1..Np (y_0 left out)."""
+    model, _ = random_model(12)
+    Np, m, Cc = 3, 2, model.C[[0, 1]]
+    Abar, Bbar = prediction_matrices(model.A, model.B, Np)
+    u_min, u_max = np.array([-1.0, -2.0]), np.array([3.0, 4.0])
+    y_min, y_max = np.array([-5.0, -6.0]), np.array([7.0, 8.0])
+    L, M, c = constraint_matrices(Abar, Bbar, Cc, Np, u_min=u_min, u_max=u_max, y_min=y_min,
+                                  y_max=y_max)
+    nu, ny = m * Np, 2 * Np
+    assert L.shape == (2 * nu + 2 * ny, nu) and M.shape == (L.shape[0], 6)
+    np.testing.assert_array_equal(c, np.concatenate([np.tile(u_max, Np), np.tile(-u_min, Np),
+                                                     np.tile(y_max, Np), np.tile(-y_min, Np)]))
+    np.testing.assert_array_equal(L[:nu], np.eye(nu))
+    np.testing.assert_array_equal(L[nu:2 * nu], -np.eye(nu))
+    assert np.all(M[:2 * nu] == 0)
+    Ay, By = output_prediction_matrices(Abar, Bbar, Cc, Np)
+    np.testing.assert_allclose(L[2 * nu:2 * nu + ny], By[2:])
+    np.testing.assert_allclose(M[2 * nu:2 * nu + ny], Ay[2:])
+    np.testing.assert_allclose(L[2 * nu + ny:], -By[2:])
+    np.testing.assert_allclose(M[2 * nu + ny:], -Ay[2:])
+
+
 def test_stack_weights_blocks():
     Qbar, Rbar = stack_weights(np.eye(2), 3 * np.eye(1), 7 * np.eye(2), 3)
     assert np.allclose(np.diag(Qbar), [1, 1, 1, 1, 1, 1, 7, 7])
@@ -151,7 +175,8 @@ def test_soft_output_bound_becomes_a_slack_when_violated():
     sparse = SparseMPC(model, Np, solver_options=TIGHT_CLARABEL, **kw)
     np.testing.assert_allclose(dense.control_from(z0, ref), sparse.control_from(z0, ref),
                                atol=1e-5)
-    assert dense.last.ok and dense.last.slack[0] > 1e-3
+    assert dense.last.ok and dense.last.slack.shape == (1, Np)
+    assert np.max(dense.last.slack) > 1e-3
     np.testing.assert_allclose(dense.last.slack, sparse.last.slack, atol=1e-5)
     hard = KoopmanMPC(model, Np, soft=False, **kw)
     with pytest.raises(MPCFailure):
@@ -205,6 +230,23 @@ def test_cvxpy_and_direct_paths_agree(soft):
             np.testing.assert_allclose(u, us[0], atol=1e-5, err_msg=repr(c))
 
 
+def test_input_box_only_warm_solves_agree_with_the_sparse_form():
+    """Without output rows the direct DAQP path updates only the linear term between
+    solves; repeated warm solves from new states must still match the sparse problem."""
+    model, rng = random_model(13)
+    Np = 8
+    kw = {k: PROBLEM[k] for k in ("Q", "R", "QN", "u_min", "u_max", "output")}
+    dense = KoopmanMPC(model, Np, **kw)
+    sparse = SparseMPC(model, Np, solver_options=TIGHT_CLARABEL, **kw)
+    for _ in range(4):
+        z0, ref = 0.1 * rng.normal(size=6), 2.0 * rng.normal(size=(2, Np + 1))
+        dense.control_from(z0, ref)
+        sparse.control_from(z0, ref)
+        np.testing.assert_allclose(dense.last.u, sparse.last.u, atol=1e-5)
+    lo, hi = np.array(kw["u_min"])[:, None], np.array(kw["u_max"])[:, None]
+    assert np.any(np.isclose(dense.last.u, lo) | np.isclose(dense.last.u, hi))   # box active
+
+
 def test_control_lifts_the_state_and_records_the_solve():
     model, rng = random_model(10)
     mpc = KoopmanMPC(model, 6, **PROBLEM)
@@ -246,7 +288,7 @@ def test_infeasible_hard_problem_reports_its_status(path, solver):
     soft = KoopmanMPC(fb.model, 5, Q=1.0, R=1.0, u_min=-0.01, u_max=0.01, y_max=-5.0,
                       output=[0], path=path, solver=solver)
     soft.control(np.zeros(2), [0.0])
-    assert soft.last.ok and soft.last.slack[0] > 4.9
+    assert soft.last.ok and np.all(soft.last.slack[0] > 4.9)   # every step, by its own slack
 
 
 # ----------------------------------------------------------------- argument checks

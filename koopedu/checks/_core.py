@@ -11,11 +11,16 @@ tests may still find something.
 from __future__ import annotations
 
 import inspect
+import os
 import traceback
 from collections.abc import Callable
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
-__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done"]
+from .._grading import ReferenceBlocked, blocked, unwrap
+
+__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict",
+           "exercise_namespace", "from_notebook"]
 
 PASS, FAIL = "PASS", "FAIL"
 
@@ -87,13 +92,27 @@ def not_done(exc: BaseException) -> bool:
 
 
 def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
-              verbose: bool = True) -> CheckReport:
+              verbose: bool = True, blocks: str | None = None) -> CheckReport:
     """Run a check body and collect its cases into a report (printed if ``verbose``).
 
     ``body(case)`` calls ``case(name, passed, message="", hint="", stop=False)`` once per
     property. An exception escaping the body becomes a failed case: a
-    ``NotImplementedError`` says the exercise is not done yet; any other error shows its
-    type and message.
+    ``NotImplementedError`` says the exercise is not done yet; a
+    :class:`~koopedu._grading.ReferenceBlocked` says the learner's code called the
+    library's own answer; any other error shows its type and message.
+
+    Parameters
+    ----------
+    exercise : str
+        The exercise's name, as the report prints it.
+    body : callable
+        ``body(case)``, the checked properties.
+    verbose : bool
+        Print the report.
+    blocks : str, optional
+        The exercise id ``"unitNN.name"`` whose library references
+        (:func:`koopedu._grading.reference_for`) are refused to the learner's code while
+        the body runs, so that a submission that only wraps them fails.
     """
     report = CheckReport(exercise)
 
@@ -102,10 +121,16 @@ def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
         if stop and not passed:
             raise _Stop
 
+    guard = blocked(blocks) if blocks is not None else nullcontext()
     try:
-        body(case)
+        with guard:
+            body(case)
     except _Stop:
         pass
+    except ReferenceBlocked as exc:
+        report.cases.append(Case("your function is your own", False, str(exc),
+                                 "write the computation with numpy (and the helpers the "
+                                 "exercise names) instead of calling koopedu's version"))
     except Exception as exc:  # noqa: BLE001 - every learner error becomes a failed case
         if not_done(exc):
             report.cases.append(Case("your function runs", False, "it raises NotImplementedError",
@@ -121,14 +146,15 @@ def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
 
 
 def fallback(student: Callable, reference: Callable, *probe_args, name: str | None = None,
-             **probe_kwargs) -> Callable:
+             verbose: bool = True, **probe_kwargs) -> Callable:
     """Return the learner's function if it runs on a probe input, else the reference.
 
     Later cells call this so that a notebook keeps running with an exercise left undone::
 
         rbf = ke.checks.fallback(my_rbf, ke.RBF_TABLE["gauss"], np.ones(3), 1.0)
 
-    A function that raises ``NotImplementedError`` (the stub) or any other error on the
+    The note it prints says whose implementation is in use. A function that raises
+    ``NotImplementedError`` (the stub) or any other error on the
     probe is replaced by ``reference``, and a line says so.
 
     Parameters
@@ -139,6 +165,8 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
         The probe input, passed to ``student``.
     name : str, optional
         What the note calls the learner's function (default: its ``__name__``).
+    verbose : bool
+        Print which implementation the cells below use (yours or koopedu's).
 
     Raises
     ------
@@ -157,8 +185,12 @@ def fallback(student: Callable, reference: Callable, *probe_args, name: str | No
         student(*probe_args, **probe_kwargs)
     except Exception as exc:  # noqa: BLE001
         why = "is not done yet" if not_done(exc) else f"raised {type(exc).__name__}: {exc}"
-        print(f"note: {label} {why}; the cells below use koopedu's reference implementation.")
-        return reference
+        if verbose:
+            print(f"note: {label} {why}; the cells below use koopedu's reference "
+                  "implementation.")
+        return unwrap(reference)
+    if verbose:
+        print(f"note: the cells below use your {label}.")
     return student
 
 
@@ -177,3 +209,126 @@ def _check_keywords(reference: Callable, probe_kwargs: dict) -> None:
         raise TypeError(f"fallback() got unknown keyword(s) {', '.join(map(repr, unknown))}: "
                         f"not `name` and not a parameter of the reference "
                         f"({', '.join(sorted(known)) or 'none'})")
+
+
+def strict() -> bool:
+    """True when reproduced numbers must stay in their bands (``KOOPEDU_STRICT=1``, which
+    the test suite sets so that CI fails on drift); False for a learner exploring."""
+    return os.environ.get("KOOPEDU_STRICT", "") not in ("", "0")
+
+
+def expect(value, low: float, high: float, *, what: str, why: str = "") -> bool:
+    """Say whether a reproduced number is in its band, without stopping a learner.
+
+    A notebook cell that reproduces a number (a table entry, a fuel gap) calls this instead
+    of ``assert``: in the band it returns True quietly; outside it prints a note naming the
+    number, its value, the band and what may have moved it (``why``), and returns False. Under
+    the test suite (``KOOPEDU_STRICT=1``) it raises ``AssertionError`` instead, so CI still
+    fails when a number drifts.
+
+    Parameters
+    ----------
+    value : float
+        The number the cell computed.
+    low, high : float
+        The band it is expected in (inclusive); ``-inf``/``inf`` for a one-sided band.
+    what : str
+        What the number is ("Koopman rRMSE over 3 s, %").
+    why : str
+        What usually moves it (a changed seed, a smaller data set, ...).
+
+    Examples
+    --------
+    >>> expect(24.9, 15, 30, what="free-run error [%]")
+    True
+    """
+    v = float(value)
+    if not (low <= high):
+        raise ValueError(f"`low` = {low} must not exceed `high` = {high}")
+    if low <= v <= high:
+        return True
+    message = f"{what} = {v:.4g} is outside its band [{low:g}, {high:g}]"
+    if strict():
+        raise AssertionError(message)
+    print(f"note: {message}." + (f" {why}" if why else "")
+          + " (Expected if you changed a seed, a size or a setting above.)")
+    return False
+
+
+def exercise_namespace(path) -> dict:
+    """Run a notebook's imports cell and all its exercise cells, as saved, in a fresh
+    namespace, and return the namespace (the learner's functions and classes by name).
+
+    The imports cell is the code cell tagged ``imports`` (else the first code cell); the
+    exercise cells are the code cells with metadata ``koopedu.function``, which the course
+    keeps self-contained given the imports. A cell that raises is skipped (its names are
+    then missing), so an unfinished notebook still yields what is done.
+
+    Parameters
+    ----------
+    path : str or Path
+        The notebook, e.g. ``"04_dense_mpc.ipynb"`` beside the one that is running.
+
+    Raises
+    ------
+    ValueError
+        If ``path`` does not exist or is not a notebook.
+    """
+    from pathlib import Path
+
+    import nbformat
+
+    p = Path(path)
+    if not p.is_file() or p.suffix != ".ipynb":
+        raise ValueError(f"`path` must be a notebook file, got {str(path)!r} (not found)")
+    nb = nbformat.read(p, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    tagged = [c for c in code if "imports" in c.metadata.get("tags", [])]
+    cells = ([tagged[0] if tagged else code[0]] if code else []) + [
+        c for c in code if "function" in c.metadata.get("koopedu", {})]
+    namespace: dict = {"__name__": "__koopedu_exercise__"}
+    for cell in cells:
+        try:
+            exec(compile(cell.source, f"<{p.name}>", "exec"), namespace)
+        except Exception:  # noqa: BLE001 - an unfinished cell: its names stay missing
+            continue
+    return namespace
+
+
+def from_notebook(path, function: str, reference: Callable, *probe_args,
+                  verbose: bool = True, **probe_kwargs) -> Callable:
+    """The learner's ``function`` from another unit's notebook, else koopedu's ``reference``.
+
+    A later unit uses what the learner built in an earlier one (unit 05 runs the controller
+    written in unit 04): the earlier notebook's exercise cells are run as saved
+    (:func:`exercise_namespace`), and :func:`fallback` decides on a probe call, printing
+    whose implementation the cells below use.
+
+    Parameters
+    ----------
+    path : str or Path
+        The earlier unit's notebook (save it after doing its exercises).
+    function : str
+        The name its exercise cell defines.
+    reference : callable
+        koopedu's implementation with the same signature.
+    *probe_args, **probe_kwargs
+        The probe call, as for :func:`fallback`.
+    """
+    from pathlib import Path
+
+    try:
+        namespace = exercise_namespace(path)
+    except ValueError:
+        if verbose:
+            print(f"note: {Path(path).name} was not found here; the cells below use "
+                  "koopedu's reference implementation.")
+        return unwrap(reference)
+    student = namespace.get(function)
+    if student is None:
+        if verbose:
+            print(f"note: {Path(path).name} defines no `{function}` yet; the cells below use "
+                  "koopedu's reference implementation.")
+        return unwrap(reference)
+    return fallback(student, reference, *probe_args, name=f"{function} (from {Path(path).name})",
+                    verbose=verbose, **probe_kwargs)
