@@ -166,14 +166,16 @@ def test_dense_and_sparse_forms_agree(planar_model, planar):
     de = lk.KoopmanLandingMPC(planar_model, planar, form="dense").solve(xi, 39)
     assert sp.status == de.status == "Solved"
     assert np.isclose(sp.cost, de.cost, rtol=1e-4)
-    assert np.allclose(sp.Z[:, :5], de.Z[:, :5], atol=0.05 * np.abs(sp.Z[:, :5]).max())
+    assert sp.U.shape == (3, 39) and sp.Z.shape == (10, 40)          # columns are time
+    assert np.allclose(sp.Z[:5], de.Z[:5], atol=0.05 * np.abs(sp.Z[:5]).max())
     # the plan's slack is tight: |a_k| = sigma_k (lossless convexification)
-    a = np.hypot(sp.U[:, 0], sp.U[:, 1])
-    assert np.all(sp.U[:, 2] - a <= 1e-3 * sp.U[:, 2] + 1e-6)
+    a = np.hypot(sp.U[0], sp.U[1])
+    assert np.all(sp.U[2] - a <= 1e-3 * sp.U[2] + 1e-6)
 
 
 def test_nominal_planar_landing(planar_model, planar):
-    """REFERENCES.md s.4 start: lands softly on the pad within 10 % of the optimum's fuel."""
+    """The reference start (Wang and Song 2018): lands softly on the pad within 10 % of the
+    optimum's fuel."""
     ctrl = lk.KoopmanLandingMPC(planar_model, planar)
     x0 = planar.reference_initial_state()
     run = lk.land(ctrl, x0)
@@ -187,7 +189,7 @@ def test_nominal_planar_landing(planar_model, planar):
     assert len(run.solve_times) == run.u.shape[1]
     h = np.array(run.info["horizons"])
     assert np.all(np.diff(h) <= 0)                                   # t_go never grows...
-    early = h[:-1] > ctrl.final_window
+    early = h[:-1] - 1 > ctrl.final_window          # the step's base horizon is h - 1
     assert np.all(np.diff(h)[early] == -1)                           # ...and falls by dt
     assert h[0] == run.info["np_initial"]
     # thrust within the engine's bounds at every step

@@ -4,8 +4,12 @@
   (lossless convexification, successive convexification of drag), checked on the
   nonlinear model; :func:`bang_bang`: the exact 1-D solution (lowest, then full thrust).
   Both return a :class:`LandingPlan`.
-- :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands (data, lift, the
-  convex receding-horizon controller), and :func:`run_campaign` over dispersed starts.
+- :class:`KoopmanLandingMPC` and :func:`land`: a Koopman MPC that lands, and
+  :func:`run_campaign` over dispersed starts; one idea per module: ``lift`` (coordinates
+  and lift), ``model`` (data and EDMD fit), ``koopman_socp`` (the SOCP, pure functions),
+  ``horizon`` (time-to-go rule), ``controller``, ``campaign`` (``koopman`` gathers them).
+- :mod:`~koopedu.landing.vehicles`: a second vehicle, the Mars lander of Acikmese and
+  Ploen (2007), with a start that must divert.
 - :func:`score`: touchdown speed, miss distance, fuel, fuel gap to the optimum, success
   (a :class:`LandingReport`); :func:`dispersed_initial_states` and
   :func:`campaign_summary` for dispersion campaigns.
@@ -15,6 +19,7 @@ The plant and its run record live in :mod:`koopedu.systems.lander`
 """
 
 from ..systems.lander import EVENTS, LandingRun
+from . import vehicles
 from .koopman import (
     CampaignResult,
     KoopmanLandingMPC,
@@ -29,6 +34,7 @@ from .koopman import (
     optimum_for,
     physical_state,
     run_campaign,
+    time_to_go_range,
 )
 from .reference import LandingPlan, bang_bang, fuel_optimal
 from .score import (
@@ -49,6 +55,9 @@ __all__ = [
     "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT",
     # the Koopman MPC lander (koopman.py)
     "log_mass_state", "physical_state", "LanderLift", "landing_envelope", "landing_data",
-    "fit_landing_model", "horizon_schedule", "fuel_from_slack", "KoopmanLandingMPC", "land",
+    "fit_landing_model", "horizon_schedule", "time_to_go_range", "fuel_from_slack",
+    "KoopmanLandingMPC", "land",
     "CampaignResult", "optimum_for", "run_campaign",
+    # a second vehicle
+    "vehicles",
 ]
