@@ -14,6 +14,7 @@ from . import experiments, landing, mpc, signals
 from ._validation import ShapeError
 from .data import Snapshots, collect
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
+from .eigenfunctions import koopman_eigenfunctions
 from .lifting import (
     RBF_TABLE,
     IdentityLift,
@@ -49,7 +50,7 @@ __all__ = [
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
-    "SpectralWarning", "local_linearization", "rmse", "rrmse",
+    "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
     # control
     "KoopmanMPC", "SparseMPC", "NonlinearMPC", "MPCSolution", "MPCFailure", "closed_loop", "Run",
     # errors

@@ -1,15 +1,19 @@
 """Checks for unit 01 (the Koopman operator): the slow-manifold Koopman matrix, EDMD
-without inputs, and a Koopman eigenfunction. See :mod:`koopedu.checks._core`.
+without inputs from a dictionary, and Koopman eigenfunctions from a fitted matrix.
+See :mod:`koopedu.checks._core`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..eigenfunctions import koopman_eigenfunctions
+from ..lifting import PolynomialLift
 from ..systems import SlowManifold
+from .._grading import reference_for
 from ._core import CheckReport, run_check
 
-__all__ = ["slow_manifold_koopman", "edmd_autonomous", "slow_manifold_eigenfunction"]
+__all__ = ["slow_manifold_koopman", "edmd_autonomous", "eigenfunctions", "reference"]
 
 
 def _psi(X):
@@ -21,103 +25,191 @@ def slow_manifold_koopman(fn, *, verbose: bool = True, seed: int = 0) -> CheckRe
     """Check ``fn(lam, mu) -> K``, the 3x3 matrix with psi(f(x)) = K psi(x) for
     psi = [x1, x2, x1^2] (the action (2.4) of the Koopman operator on the span of psi).
 
-    Compared with :meth:`koopedu.SlowManifold.koopman_matrix` for random (lam, mu)
-    (to 1e-12), and tested on the map itself: psi(f(x)) = K psi(x) at random x.
-    """
-    rng = np.random.default_rng(seed)
-
-    def body(case):
-        lam, mu = rng.uniform(0.3, 0.95), rng.uniform(-0.9, 0.9)
-        Kf = np.asarray(fn(lam, mu), dtype=float)
-        case("shape", Kf.shape == (3, 3), f"returned shape {Kf.shape}, expected (3, 3)",
-             "one row per observable x1, x2, x1^2", stop=True)
-        sm = SlowManifold(lam, mu)
-        X = rng.uniform(-2, 2, size=(2, 20))
-        res = float(np.max(np.abs(_psi(sm.step(X, None)) - Kf @ _psi(X))))
-        case("psi(f(x)) = K psi(x)", res <= 1e-12,
-             f"max residual {res:.2e} <= 1e-12 at 20 random states (lam={lam:.3f}, mu={mu:.3f})",
-             "write x1+, x2+ and (x1+)^2 in terms of x1, x2, x1^2; row i holds the "
-             "coefficients of observable i at the next step")
-        err = float(np.max(np.abs(Kf - sm.koopman_matrix())))
-        case("matches SlowManifold.koopman_matrix", err <= 1e-12, f"max error {err:.2e} <= 1e-12",
-             "rows are 'next value of' (K acts on the column psi(x)); did you transpose it?")
-        lam2, mu2 = rng.uniform(0.3, 0.95), rng.uniform(-0.9, 0.9)
-        err2 = float(np.max(np.abs(np.asarray(fn(lam2, mu2), dtype=float)
-                                   - SlowManifold(lam2, mu2).koopman_matrix())))
-        case("other parameters", err2 <= 1e-12, f"lam={lam2:.3f}, mu={mu2:.3f}: max error {err2:.2e}",
-             "use the arguments lam and mu, no fixed numbers")
-
-    return run_check("slow_manifold_koopman", body, verbose=verbose)
-
-
-def edmd_autonomous(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
-    """Check ``fn(X_lift, Y_lift) -> A``, the least-squares A minimizing
-    ||Y_lift - A X_lift||_F ((2.31) without inputs; A = Y_lift X_lift^+ (2.35)).
-
-    Properties: recovers a random linear map exactly from noise-free data (to 1e-9,
-    relative), matches the pseudoinverse solution on noisy over-determined data (to 1e-8),
-    and recovers the slow manifold's Koopman matrix from lifted trajectories.
-    """
-    rng = np.random.default_rng(seed)
-
-    def body(case):
-        N, K = 5, 200
-        A_true = rng.normal(size=(N, N)) / np.sqrt(N)
-        X = rng.normal(size=(N, K))
-        A = np.asarray(fn(X, A_true @ X), dtype=float)
-        case("shape", A.shape == (N, N), f"X_lift (5, 200) gave A of shape {A.shape}, expected (5, 5)",
-             "A maps lifted states to lifted states: N x N", stop=True)
-        err = float(np.max(np.abs(A - A_true)) / np.max(np.abs(A_true)))
-        case("recovers a random linear map", err <= 1e-9, f"max relative error {err:.2e} <= 1e-9",
-             "solve min ||Y - A X||_F: A = Y X^+ (np.linalg.pinv or np.linalg.lstsq on the transposes)")
-        Y = A_true @ X + 0.1 * rng.normal(size=(N, K))
-        A = np.asarray(fn(X, Y), dtype=float)
-        ref = Y @ np.linalg.pinv(X)
-        err = float(np.max(np.abs(A - ref)) / np.max(np.abs(ref)))
-        case("noisy data: the least-squares solution", err <= 1e-8,
-             f"max relative error vs Y X^+ {err:.2e} <= 1e-8",
-             "with noise no A fits exactly; least squares is Y X^T (X X^T)^-1, not Y X^T")
-        sm = SlowManifold(0.9, 0.5)
-        Xs = rng.uniform(-1, 1, size=(2, 30))
-        Zs, Zp = _psi(Xs), _psi(sm.step(Xs, None))
-        A = np.asarray(fn(Zs, Zp), dtype=float)
-        err = float(np.max(np.abs(A - sm.koopman_matrix()))) if A.shape == (3, 3) else np.inf
-        case("slow manifold: the exact Koopman matrix", err <= 1e-9, f"max error {err:.2e} <= 1e-9",
-             "the first argument is X_lift, the second Y_lift (the successors)")
-
-    return run_check("edmd_autonomous", body, verbose=verbose)
-
-
-def slow_manifold_eigenfunction(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
-    """Check ``fn(X, lam, mu) -> phi`` (X (2, K) -> (K,)), a Koopman eigenfunction of the
-    slow manifold with eigenvalue mu: phi(f(x)) = mu phi(x) (any nonzero multiple counts).
-
-    Tested at random states for random (lam, mu), to 1e-10 relative; the zero function and
-    the eigenfunctions x1 (eigenvalue lam) and x1^2 (lam^2) are not accepted.
+    Tested on the map itself, psi(f(x)) = K psi(x) at random states (to 1e-12), for two
+    random (lam, mu).
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         for trial in range(2):
-            lam, mu = rng.uniform(0.3, 0.95), rng.uniform(0.1, 0.8)
-            while abs(mu - lam**2) < 0.05 or abs(mu - lam) < 0.05:
-                mu = rng.uniform(0.1, 0.8)
-            sm = SlowManifold(lam, mu)
-            X = rng.uniform(-2, 2, size=(2, 25))
-            phi = np.asarray(fn(X, lam, mu), dtype=float).ravel()
+            lam, mu = rng.uniform(0.3, 0.95), rng.uniform(-0.9, 0.9)
+            Kf = np.asarray(fn(lam, mu), dtype=float)
             if trial == 0:
-                case("shape", phi.shape == (25,), f"X (2, 25) gave {phi.shape}, expected (25,)",
-                     "return one value per column of X", stop=True)
-                scale = float(np.max(np.abs(phi)))
-                case("not the zero function", scale > 1e-8, f"max |phi| = {scale:.2e}",
-                     "phi = 0 satisfies the equation trivially; eigenfunctions are nonzero",
-                     stop=True)
-            phin = np.asarray(fn(sm.step(X, None), lam, mu), dtype=float).ravel()
-            scale = max(float(np.max(np.abs(phi))), 1e-300)
-            res = float(np.max(np.abs(phin - mu * phi)) / scale)
-            case(f"phi(f(x)) = mu phi(x), lam={lam:.3f}, mu={mu:.3f}", res <= 1e-10,
-                 f"max relative residual {res:.2e} <= 1e-10",
-                 "x1 has eigenvalue lam and x1^2 has lam^2; look for a combination "
-                 "w1 x1 + w2 x2 + w3 x1^2 with w^T K = mu w^T (a left eigenvector)")
+                case("shape", Kf.shape == (3, 3), f"returned shape {Kf.shape}, expected (3, 3)",
+                     "one row per observable x1, x2, x1^2", stop=True)
+            sm = SlowManifold(lam, mu)
+            X = rng.uniform(-2, 2, size=(2, 20))
+            res = (float(np.max(np.abs(_psi(sm.step(X, None)) - Kf @ _psi(X))))
+                   if Kf.shape == (3, 3) else np.inf)
+            if trial == 0:
+                row = np.max(np.abs(_psi(sm.step(X, None)) - Kf @ _psi(X)), axis=1) \
+                    if np.isfinite(res) else np.zeros(3)
+                worst = ["x1", "x2", "x1^2"][int(np.argmax(row))]
+                case("psi(f(x)) = K psi(x)", res <= 1e-12,
+                     f"max residual {res:.2e} <= 1e-12 at 20 random states "
+                     f"(lam={lam:.3f}, mu={mu:.3f}); worst row: {worst}",
+                     "row i holds the coefficients of the next value of observable i; "
+                     f"write {worst} at the next step in terms of x1, x2 and x1^2 (mind the "
+                     "signs, and that K multiplies the column psi(x) from the left)")
+            else:
+                case("other parameters", res <= 1e-12,
+                     f"lam={lam:.3f}, mu={mu:.3f}: max residual {res:.2e}",
+                     "use the arguments lam and mu, no fixed numbers")
 
-    return run_check("slow_manifold_eigenfunction", body, verbose=verbose)
+    return run_check("slow_manifold_koopman", body, verbose=verbose,
+                     blocks="unit01.slow_manifold_koopman")
+
+
+def _lstsq(Zs, Zp):
+    return np.linalg.lstsq(Zs.T, Zp.T, rcond=None)[0].T
+
+
+def edmd_autonomous(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(X, Y, psi) -> A``, EDMD without inputs: lift the snapshots X, Y (n, K)
+    with the dictionary psi ((n, K) -> (N, K)) and return the least-squares A (N, N)
+    minimizing ||psi(Y) - A psi(X)||_F ((2.24) without inputs, A = Y_lift X_lift^+).
+
+    Properties: the slow manifold's exact Koopman matrix from trajectories of the
+    invariant dictionary (to 1e-9); a random linear map recovered with psi(x) = x (to
+    1e-9, relative); the least-squares solution on a cubic polynomial dictionary of a
+    nonlinear map, where no A fits exactly (to 1e-7, relative).
+    """
+    rng = np.random.default_rng(seed)
+
+    def body(case):
+        lam, mu = rng.uniform(0.5, 0.95), rng.uniform(0.2, 0.6)
+        sm = SlowManifold(lam, mu)
+        X = rng.uniform(-1, 1, size=(2, 40))
+        Y = sm.step(X, None)
+        A = np.asarray(fn(X, Y, _psi), dtype=float)
+        case("shape", A.shape == (3, 3),
+             f"X (2, 40) with psi = [x1, x2, x1^2] gave A of shape {A.shape}, expected (3, 3)",
+             "A maps lifted states to lifted states: lift X and Y with psi first, then fit "
+             "an N x N matrix", stop=True)
+        err = float(np.max(np.abs(A - sm.koopman_matrix())))
+        swapped = float(np.max(np.abs(A - np.linalg.inv(sm.koopman_matrix()))))
+        hint = ("with an invariant dictionary the fit is exact; A solves min ||Y_lift - A "
+                "X_lift||_F, so A multiplies X_lift from the left")
+        if swapped < 1e-6:
+            hint = "you fitted the inverse map: X are the states, Y their successors"
+        case("slow manifold: the exact Koopman matrix", err <= 1e-9,
+             f"lam={lam:.3f}, mu={mu:.3f}: max error {err:.2e} <= 1e-9", hint)
+        N, K = 5, 200
+        A_true = rng.normal(size=(N, N)) / np.sqrt(N)
+        Xr = rng.normal(size=(N, K))
+        A = np.asarray(fn(Xr, A_true @ Xr, lambda Z: Z), dtype=float)
+        err = (float(np.max(np.abs(A - A_true)) / np.max(np.abs(A_true)))
+               if A.shape == (N, N) else np.inf)
+        case("recovers a random linear map (psi(x) = x)", err <= 1e-9,
+             f"max relative error {err:.2e} <= 1e-9",
+             "with exact data y = A x your fit must return A itself; check which side of "
+             "the Gram matrix X_lift X_lift^T the cross term Y_lift X_lift^T goes on")
+        lift = PolynomialLift(2, degree=3)
+        Xp = rng.uniform(-1, 1, size=(2, 300))
+        Yp = np.vstack([0.8 * Xp[0] + 0.2 * np.sin(2 * Xp[1]), 0.7 * Xp[1] - 0.3 * Xp[0] ** 3])
+        A = np.asarray(fn(Xp, Yp, lift), dtype=float)
+        ref = _lstsq(lift(Xp), lift(Yp))
+        err = (float(np.max(np.abs(A - ref)) / np.max(np.abs(ref)))
+               if A.shape == ref.shape else np.inf)
+        case("no exact fit: the least-squares solution", err <= 1e-7,
+             f"cubic monomials (N = {lift.n_lift}) of a nonlinear map: max relative error "
+             f"vs Y_lift X_lift^+ {err:.2e} <= 1e-7",
+             "with a dictionary that is not invariant no A fits exactly; least squares is "
+             "Y_lift X_lift^T (X_lift X_lift^T)^-1")
+
+    return run_check("edmd_autonomous", body, verbose=verbose, blocks="unit01.edmd_autonomous")
+
+
+def _alignment(a, b) -> float:
+    """|<a, b>| / (|a| |b|): 1 if the complex vectors are multiples of each other."""
+    na, nb = np.linalg.norm(a), np.linalg.norm(b)
+    if na == 0 or nb == 0:
+        return 0.0
+    return float(abs(np.vdot(a, b)) / (na * nb))
+
+
+def eigenfunctions(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(A, psi, X) -> (eigvals, Phi)``: the eigenvalues of A sorted by decreasing
+    modulus, (N,), and the eigenfunctions phi_i = w_i^T psi (w_i^T A = lambda_i w_i^T, left
+    eigenvectors) at the columns of X, (N, K).
+
+    Properties: on the slow manifold, phi_i(f(x)) = lambda_i phi_i(x) at random states (to
+    1e-9, relative); the eigenvalues are lam, mu, lam^2 in the stated order; each row is a
+    multiple of koopedu's (any nonzero scale counts); and on a random 4 x 4 matrix with
+    complex eigenvalues the same, with psi(x) = x.
+    """
+    rng = np.random.default_rng(seed)
+
+    def body(case):
+        lam, mu = rng.uniform(0.75, 0.95), rng.uniform(0.2, 0.5)
+        sm = SlowManifold(lam, mu)
+        X = rng.uniform(-1.5, 1.5, size=(2, 30))
+        out = fn(sm.koopman_matrix(), _psi, X)
+        ok = isinstance(out, tuple) and len(out) == 2
+        case("returns (eigvals, Phi)", ok, f"returned {type(out).__name__}",
+             "return the eigenvalues and the matrix of eigenfunction values", stop=True)
+        ev, Phi = np.asarray(out[0]).ravel(), np.asarray(out[1])
+        case("shapes", ev.shape == (3,) and Phi.shape == (3, 30),
+             f"eigvals {ev.shape}, Phi {Phi.shape}; expected (3,) and (3, 30)",
+             "one eigenvalue per row of A; row i of Phi is phi_i at the 30 columns of X",
+             stop=True)
+        want = np.array([lam, lam**2, mu]) if lam**2 > mu else np.array([lam, mu, lam**2])
+        err = float(np.max(np.abs(ev - want)))
+        case("eigenvalues, by decreasing modulus", err <= 1e-10,
+             f"{np.round(ev.real, 4)} vs {np.round(want, 4)}",
+             "sort the eigenvalues (and their eigenvectors with them) by decreasing |lambda|")
+        Phin = np.asarray(fn(sm.koopman_matrix(), _psi, sm.step(X, None))[1])
+        scale = np.maximum(np.max(np.abs(Phi), axis=1, keepdims=True), 1e-300)
+        res = float(np.max(np.abs(Phin - ev[:, None] * Phi) / scale))
+        case("phi_i(f(x)) = lambda_i phi_i(x)", res <= 1e-9,
+             f"max relative residual {res:.2e} <= 1e-9 at 30 random states",
+             "phi = w^T psi is an eigenfunction when w^T A = lambda w^T: w is a *left* "
+             "eigenvector of A (an eigenvector of A^T), and phi_i uses column i of that "
+             "eigenvector matrix")
+        _, Phi_ref = koopman_eigenfunctions(sm.koopman_matrix(), _psi, X)
+        align = min(_alignment(Phi[i], Phi_ref[i]) for i in range(3))
+        case("the analytic eigenfunctions x1, x1^2, x2 - x1^2 (up to scale)",
+             align >= 1 - 1e-9, f"worst alignment {align:.10f} (1 = a multiple)",
+             "row i must belong to eigenvalue i of your sorted list")
+        Q = rng.normal(size=(4, 4))
+        theta = rng.uniform(0.2, 1.0)
+        D = np.array([[0.9 * np.cos(theta), -0.9 * np.sin(theta), 0, 0],
+                      [0.9 * np.sin(theta), 0.9 * np.cos(theta), 0, 0],
+                      [0, 0, 0.6, 0], [0, 0, 0, -0.3]])
+        A4 = Q @ D @ np.linalg.inv(Q)
+        Xr = rng.normal(size=(4, 20))
+        ev4, Phi4 = (np.asarray(a) for a in fn(A4, lambda Z: Z, Xr))
+        Phi4n = np.asarray(fn(A4, lambda Z: Z, A4 @ Xr)[1])
+        ok = Phi4.shape == (4, 20) and ev4.shape == (4,)
+        res = (float(np.max(np.abs(Phi4n - ev4[:, None] * Phi4))
+                     / max(float(np.max(np.abs(Phi4))), 1e-300)) if ok else np.inf)
+        case("complex eigenvalues (random 4 x 4 A, psi(x) = x)", res <= 1e-9,
+             f"max relative residual {res:.2e} <= 1e-9",
+             "keep the eigenvalues and eigenvectors complex: a rotation's eigenfunctions "
+             "are complex, and dropping the imaginary part breaks phi(f(x)) = lambda phi(x)")
+
+    return run_check("eigenfunctions", body, verbose=verbose, blocks="unit01.eigenfunctions")
+
+
+@reference_for("unit01.slow_manifold_koopman")
+def _koopman_matrix_reference(lam, mu):
+    return SlowManifold(lam, mu).koopman_matrix()
+
+
+@reference_for("unit01.edmd_autonomous")
+def _edmd_reference(X, Y, psi):
+    return _lstsq(np.asarray(psi(X), dtype=float), np.asarray(psi(Y), dtype=float))
+
+
+_REFERENCES = {"slow_manifold_koopman": _koopman_matrix_reference,
+               "edmd_autonomous": _edmd_reference,
+               "eigenfunctions": koopman_eigenfunctions}
+
+
+def reference(exercise: str):
+    """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
+    library functions it stands for, it is refused to your code while that exercise is
+    checked."""
+    if exercise not in _REFERENCES:
+        raise ValueError(f"`exercise` must be one of {sorted(_REFERENCES)}, got {exercise!r}")
+    return _REFERENCES[exercise]
