@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._grading import reference_for
 from ..eigenfunctions import koopman_eigenfunctions
 from ..lifting import PolynomialLift
 from ..systems import SlowManifold
-from .._grading import reference_for
 from ._core import CheckReport, run_check
 
 __all__ = ["slow_manifold_koopman", "edmd_autonomous", "eigenfunctions", "reference"]
