@@ -8,11 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._grading import reference_for
 from ..systems import CartPendulum, PendulumParams, VanDerPol
 from ..systems import rk4_step as _rk4_reference
 from ._core import CheckReport, run_check
 
-__all__ = ["rk4_step", "pendulum_energy"]
+__all__ = ["rk4_step", "pendulum_energy", "reference"]
 
 
 def _linear_rhs(A, B):
@@ -40,20 +41,27 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         dt = 0.1
         out = np.asarray(fn(f, x, u, dt), dtype=float)
         case("shape", out.shape == x.shape, f"returned shape {out.shape}, expected {x.shape}",
-             "return an array shaped like x: x + dt/6 (k1 + 2 k2 + 2 k3 + k4)", stop=True)
+             "the step returns the next state, an array shaped like x (not a slope or a "
+             "list of stages)", stop=True)
         ref = _rk4_reference(f, x, u, dt)
         err = float(np.max(np.abs(out - ref)) / max(1.0, np.max(np.abs(ref))))
-        case("linear system, one step", err <= 1e-12, f"max relative error {err:.2e} <= 1e-12",
-             "k2 and k3 are taken at half steps (x + dt/2 k), k4 at the full step x + dt k3")
+        one_ok = err <= 1e-12
+        case("linear system, one step", one_ok, f"max relative error {err:.2e} <= 1e-12",
+             "compare each stage with the scheme in the text: where each of k2, k3, k4 is "
+             "evaluated (which earlier stage, which fraction of dt) and the weights of the "
+             "final combination")
         vdp = VanDerPol()
         X = rng.uniform(-1, 1, size=(2, 5))
         U = rng.uniform(-1, 1, size=(1, 5))
         out = np.asarray(fn(vdp._rhs, X, U, 0.05), dtype=float)
         ref = _rk4_reference(vdp._rhs, X, U, 0.05)
         err = float(np.max(np.abs(out - ref))) if out.shape == ref.shape else np.inf
+        hint = ("the single state is right but columns are not: use only f, x, u and dt "
+                "with array arithmetic (no loops over rows, no fixed shapes)") if one_ok else (
+                "the formula is wrong already for one state (see the case above); fix the "
+                "stages first")
         case("Van der Pol, 5 states as columns", err <= 1e-12,
-             f"max error {err:.2e} <= 1e-12 (x of shape (2, 5), u of shape (1, 5))",
-             "use only f, x, u and dt with array arithmetic, so columns work too")
+             f"max error {err:.2e} <= 1e-12 (x of shape (2, 5), u of shape (1, 5))", hint)
         decay = lambda x, u: -x  # noqa: E731 - exact solution exp(-t)
         dts = np.array([0.2, 0.1, 0.05])
         errors = []
@@ -70,14 +78,15 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              f"observed order {order:.2f} on dx/dt = -x over 1 s (expected 4, accepted 3.7-4.3)",
              "an order near 1 is Euler; near 2 or 3 means one stage is wrong")
 
-    return run_check("rk4_step", body, verbose=verbose)
+    return run_check("rk4_step", body, verbose=verbose, blocks="unit00.rk4_step")
 
 
 def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(x, M, m, l, g) -> E``, the cart-pendulum's mechanical energy (J).
 
     E = 1/2 (M+m) x_dot^2 + m l cos(theta) x_dot theta_dot + 1/2 m l^2 theta_dot^2
-    + m g l cos(theta) (REFERENCES.md s.1), for x of shape (4,) or (4, T).
+    + m g l cos(theta), from the bob position (2.46) of the thesis, x_G = x + l sin(theta),
+    y_G = l cos(theta); for x of shape (4,) or (4, T).
     Compared with :meth:`koopedu.CartPendulum.energy` on random states and parameters
     (relative tolerance 1e-10), and checked to be conserved along a
     frictionless, unforced simulation (relative drift <= 1e-4; RK4 alone gives ~1e-6).
@@ -101,8 +110,9 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         err = float(np.max(np.abs(E - ref)) / np.max(np.abs(ref)))
         case("matches CartPendulum.energy", err <= 1e-10,
              f"max relative error {err:.2e} <= 1e-10 on 6 random states",
-             "differentiate x_G = x + l sin(theta), y_G = l cos(theta); T = 1/2 M x_dot^2 + "
-             "1/2 m (x_G_dot^2 + y_G_dot^2), V = m g y_G; expand and check every sign")
+             "differentiate x_G and y_G with the chain rule (theta depends on time), square "
+             "and add them, and check every sign and factor 1/2 of the cross term "
+             "x_dot theta_dot")
         X = pend.simulate(np.array([0.0, 0.0, 0.5, 0.0]), np.zeros((1, 200)), 0.01)
         E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
         drift = float(np.ptp(E) / np.max(np.abs(E)))
@@ -110,4 +120,21 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              f"relative drift {drift:.1e} <= 1e-4 over 2 s from theta = 0.5 rad (RK4, dt = 0.01 s)",
              "an energy that changes along the motion has a wrong term")
 
-    return run_check("pendulum_energy", body, verbose=verbose)
+    return run_check("pendulum_energy", body, verbose=verbose, blocks="unit00.pendulum_energy")
+
+
+@reference_for("unit00.pendulum_energy")
+def _energy_reference(x, M, m, l, g):  # noqa: E741 - the thesis's name for the length
+    return CartPendulum(PendulumParams(M=M, m=m, l=l, g=g)).energy(x)
+
+
+_ANSWERS = {"rk4_step": _rk4_reference, "pendulum_energy": _energy_reference}
+
+
+def reference(exercise: str):
+    """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
+    library functions it stands for, it is refused to your code while that exercise is
+    checked."""
+    if exercise not in _ANSWERS:
+        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
+    return _ANSWERS[exercise]

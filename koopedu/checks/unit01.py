@@ -201,7 +201,7 @@ def _edmd_reference(X, Y, psi):
     return _lstsq(np.asarray(psi(X), dtype=float), np.asarray(psi(Y), dtype=float))
 
 
-_REFERENCES = {"slow_manifold_koopman": _koopman_matrix_reference,
+_ANSWERS = {"slow_manifold_koopman": _koopman_matrix_reference,
                "edmd_autonomous": _edmd_reference,
                "eigenfunctions": koopman_eigenfunctions}
 
@@ -210,6 +210,6 @@ def reference(exercise: str):
     """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
     library functions it stands for, it is refused to your code while that exercise is
     checked."""
-    if exercise not in _REFERENCES:
-        raise ValueError(f"`exercise` must be one of {sorted(_REFERENCES)}, got {exercise!r}")
-    return _REFERENCES[exercise]
+    if exercise not in _ANSWERS:
+        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
+    return _ANSWERS[exercise]

@@ -212,7 +212,7 @@ def _free_run_reference(A, B, C, lift, x0, U):
     return KoopmanPredictor(A, B, C, lift).simulate(x0, U)
 
 
-_REFERENCES = {"edmd_fit": _edmd_fit_reference, "free_run": _free_run_reference,
+_ANSWERS = {"edmd_fit": _edmd_fit_reference, "free_run": _free_run_reference,
                "rrmse": _rrmse_reference}
 
 
@@ -220,6 +220,6 @@ def reference(exercise: str):
     """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
     library functions it stands for, it is refused to your code while that exercise is
     checked."""
-    if exercise not in _REFERENCES:
-        raise ValueError(f"`exercise` must be one of {sorted(_REFERENCES)}, got {exercise!r}")
-    return _REFERENCES[exercise]
+    if exercise not in _ANSWERS:
+        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
+    return _ANSWERS[exercise]

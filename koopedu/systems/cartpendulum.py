@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _grading
 from .._validation import as_array, check_choice, check_nonnegative, check_positive
 from . import ops
 from .base import ControlSystem
@@ -136,6 +137,7 @@ class CartPendulum(ControlSystem):
         thdd = ((p.M + p.m) * p.g * s + p.mu * c * x[1] - p.m * p.l * x[3] * x[3] * s * c) / (p.l * D)
         return ops.vstack([x[1], xdd, x[3], thdd])
 
+    @_grading.reference_for("unit00.pendulum_energy")
     def energy(self, x) -> np.ndarray:
         """Mechanical energy (J), conserved when mu = 0 and u = 0:
 

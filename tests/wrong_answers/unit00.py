@@ -1,0 +1,57 @@
+"""Typical wrong answers to unit 00's exercises (see ``tests/wrong_answers/__init__.py``)."""
+
+WRONG = {
+    "unit00.rk4_step": {
+        "Euler instead of RK4": '''
+def rk4_step(f, x, u, dt):
+    return x + dt * f(x, u)
+''',
+        "wrong last stage k4 = f(x + dt k1) (Korda and Mezic's code)": '''
+def rk4_step(f, x, u, dt):
+    k1 = f(x, u)
+    k2 = f(x + 0.5 * dt * k1, u)
+    k3 = f(x + 0.5 * dt * k2, u)
+    k4 = f(x + dt * k1, u)
+    return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+''',
+        "equal weights (k1 + k2 + k3 + k4) / 4": '''
+def rk4_step(f, x, u, dt):
+    k1 = f(x, u)
+    k2 = f(x + 0.5 * dt * k1, u)
+    k3 = f(x + 0.5 * dt * k2, u)
+    k4 = f(x + dt * k3, u)
+    return x + dt / 4.0 * (k1 + k2 + k3 + k4)
+''',
+        "wrapper of the library's reference": '''
+def rk4_step(f, x, u, dt):
+    return ke.systems.rk4_step(f, x, u, dt)
+''',
+    },
+    "unit00.pendulum_energy": {
+        "sign error in the coupling term": '''
+def pendulum_energy(x, M, m, l, g):
+    x_dot, theta, theta_dot = x[1], x[2], x[3]
+    kinetic = (0.5 * (M + m) * x_dot**2 - m * l * np.cos(theta) * x_dot * theta_dot
+               + 0.5 * m * l**2 * theta_dot**2)
+    return kinetic + m * g * l * np.cos(theta)
+''',
+        "cart mass only in the translational term": '''
+def pendulum_energy(x, M, m, l, g):
+    x_dot, theta, theta_dot = x[1], x[2], x[3]
+    kinetic = (0.5 * M * x_dot**2 + m * l * np.cos(theta) * x_dot * theta_dot
+               + 0.5 * m * l**2 * theta_dot**2)
+    return kinetic + m * g * l * np.cos(theta)
+''',
+        "potential with sin instead of cos": '''
+def pendulum_energy(x, M, m, l, g):
+    x_dot, theta, theta_dot = x[1], x[2], x[3]
+    kinetic = (0.5 * (M + m) * x_dot**2 + m * l * np.cos(theta) * x_dot * theta_dot
+               + 0.5 * m * l**2 * theta_dot**2)
+    return kinetic + m * g * l * np.sin(theta)
+''',
+        "wrapper of the library's reference": '''
+def pendulum_energy(x, M, m, l, g):
+    return ke.CartPendulum(ke.PendulumParams(M=M, m=m, l=l, g=g)).energy(x)
+''',
+    },
+}
