@@ -1,6 +1,6 @@
 """Koopman eigenfunctions from a fitted matrix: phi_i(x) = w_i^T psi(x), w_i a left
 eigenvector of A (w_i^T A = lambda_i w_i^T), so that phi_i(x+) = lambda_i phi_i(x) on the
-span of the dictionary (Brunton et al. 2016; Williams, Kevrekidis and Rowley 2015, sec. 2).
+span of the dictionary (Brunton et al. 2016; Williams, Kevrekidis and Rowley 2015).
 """
 
 from __future__ import annotations
