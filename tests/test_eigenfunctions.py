@@ -19,7 +19,7 @@ def test_slow_manifold_eigenfunctions_are_exact_and_analytic():
     np.testing.assert_allclose(ev.real, [0.9, 0.81, 0.5], atol=1e-14)
     _, Phi_next = ke.koopman_eigenfunctions(sm.koopman_matrix(), _psi, sm.step(X, None))
     np.testing.assert_allclose(Phi_next, ev[:, None] * Phi, atol=1e-13)
-    for phi, exact in zip(Phi, [X[0], X[0] ** 2, X[1] - X[0] ** 2]):
+    for phi, exact in zip(Phi, [X[0], X[0] ** 2, X[1] - X[0] ** 2], strict=True):
         scale = (phi.real @ exact) / (exact @ exact)      # any nonzero multiple
         np.testing.assert_allclose(phi.real, scale * exact, atol=1e-12)
 
