@@ -114,8 +114,9 @@ def edmd_autonomous(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("no exact fit: the least-squares solution", err <= 1e-7,
              f"cubic monomials (N = {lift.n_lift}) of a nonlinear map: max relative error "
              f"vs Y_lift X_lift^+ {err:.2e} <= 1e-7",
-             "with a dictionary that is not invariant no A fits exactly; least squares is "
-             "Y_lift X_lift^T (X_lift X_lift^T)^-1")
+             "with a dictionary that is not invariant no A fits exactly, so every sample "
+             "matters: solve the normal equations of the text on all K lifted samples (not a "
+             "square subset, not the unlifted state)")
 
     return run_check("edmd_autonomous", body, verbose=verbose, blocks="unit01.edmd_autonomous")
 

@@ -156,7 +156,8 @@ def free_run(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         want = np.column_stack([C @ z0, C @ (A @ z0 + B @ U[:, 0])])
         err1 = _relerr(X1, want)
         case("one step", err1 <= 1e-12, f"T = 1: max relative error {err1:.2e}",
-             "with one input column the output has two columns")
+             "the first step already uses the first input, column 0 of U, and the output "
+             "then has two columns (k = 0 and k = 1)")
         X0 = np.asarray(fn(A, np.zeros((N, 0)), C, lift, x0, np.zeros((0, 4))), dtype=float)
         want = np.column_stack([C @ np.linalg.matrix_power(A, k) @ z0 for k in range(5)])
         err0 = _relerr(X0, want)
