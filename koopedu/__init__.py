@@ -16,6 +16,7 @@ from .data import Snapshots, collect
 from .delay import delay_snapshots, hankel
 from .dmd import DMDResult, dmd
 from .edmd import KoopmanPredictor, SpectralWarning, edmd, local_linearization
+from .eigenfunctions import koopman_eigenfunctions
 from .lifting import (
     RBF_TABLE,
     IdentityLift,
@@ -52,7 +53,7 @@ __all__ = [
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
-    "SpectralWarning", "local_linearization", "rmse", "rrmse",
+    "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "hankel", "delay_snapshots", "validation",
     # control

@@ -49,6 +49,7 @@ def rmse(pred, true, *, per_state: bool = False):
     return float(s * np.sqrt(np.sum((err / s) ** 2) / n_samples))
 
 
+@reference_for("unit02.rrmse")
 def rrmse(pred, true, *, per_state: bool = False):
     """Relative RMSE in percent (3.2): 100 sqrt(sum ||x_pred - x_true||^2) / sqrt(sum ||x_true||^2).
 

@@ -162,6 +162,7 @@ class CartPendulum(ControlSystem):
         p = self.params
         return p.mu * x[0] + (p.M + p.m) * x[1] + p.m * p.l * np.cos(x[2]) * x[3]
 
+    @reference_for("unit00.pendulum_energy")
     def energy(self, x) -> np.ndarray:
         """Mechanical energy (J), conserved when mu = 0 and u = 0:
 
