@@ -34,7 +34,8 @@ def in_box(env, lander, X, target):
     d = lander.n_dims
     h, m = X[d - 1], X[-1]
     ok = (env["altitude"][0] - 1e-9 <= h) & (h <= env["altitude"][1] + 1e-9)   # round-off
-    ok &= (env["mass"][0] <= m + 1e-9) & (m <= env["mass"][1] + 1e-9)
+    tol_m = 1e-9 * env["mass"][1]                           # round-off, relative to 55 t
+    ok &= (env["mass"][0] <= m + tol_m) & (m <= env["mass"][1] + tol_m)
     if d == 1:
         return ok & (env["velocity"][0] <= X[1]) & (X[1] <= env["velocity"][1])
     V = np.hypot(X[2], X[3])
