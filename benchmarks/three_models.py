@@ -26,7 +26,9 @@ input bound, |u| <= 3). Koopman model: EDMD with 50 thin-plate RBFs (centres uni
 from states uniform in that box with inputs uniform in [-1.5, 1.5]. Linear model: the
 ZOH discretization of the linearization at the hanging equilibrium (theta'' = -theta -
 0.5 theta' + u). Prints the RMSE of theta, the worst |theta - reference| and the median
-time per step, and the same three ratios.
+time per step, and the same three ratios; also both linear models made offset-free with the
+constant input-disturbance Kalman filter of the unit's section 3 ("+ Kalman"), which treats
+the slowly varying sin(theta) - theta as a disturbance.
 """
 
 from __future__ import annotations
@@ -89,7 +91,10 @@ def run_pendulum(seed: int, u_max: float = 1.2) -> dict[str, tuple[float, float,
     kw = dict(Q=1.0, R=0.01, u_min=-u_max, u_max=u_max, output=[0])
     controllers = {"linear": ke.KoopmanMPC(linear, Np, **kw),
                    "Koopman": ke.KoopmanMPC(koopman, Np, **kw),
-                   "nonlinear": ke.NonlinearMPC(pend, dt, Np, **kw)}
+                   "nonlinear": ke.NonlinearMPC(pend, dt, Np, **kw),
+                   "linear + Kalman": ke.estimation.OffsetFreeMPC(ke.KoopmanMPC(linear, Np, **kw)),
+                   "Koopman + Kalman": ke.estimation.OffsetFreeMPC(
+                       ke.KoopmanMPC(koopman, Np, **kw))}
     out = {}
     for name, ctl in controllers.items():
         run = ke.closed_loop(pend, ctl, np.zeros(2), y_ref, n_steps, dt, progress=False)
