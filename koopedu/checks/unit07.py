@@ -12,11 +12,95 @@ import numpy as np
 
 from ..landing.horizon import horizon_schedule
 from ..landing.lift import LanderLift
+from ..landing.lift import drag_features as _features_reference
 from ..landing.lift import fuel_from_slack as _fuel_reference
+from ..landing.socp import external_accel
+from ..landing.vertical_socp import vertical_socp as _socp_reference
 from ..systems.lander import LanderParams, PlanarLander, VerticalLander
 from ._core import CheckReport, run_check
 
-__all__ = ["fuel_from_slack", "drag_features", "horizon_rule"]
+__all__ = ["vertical_socp", "fuel_from_slack", "drag_features", "horizon_rule"]
+
+
+def vertical_socp(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
+    """Check ``fn(x0, t_f, N, params, a_ext=None) -> (fuel, X)``, the 1-D landing SOCP.
+
+    X (3, N+1) = [h; v; m] at the nodes. Properties, on the default vehicle from a seeded
+    start (h0 2-3.5 km, v0 -150..-220 m/s) at a t_f 5-15 % above the shortest landing:
+    shapes; the start and a touchdown at rest (1e-3 m, m/s); the exact update
+    h+ = h + v dt + (a + a_ext) dt^2/2 (1e-3 m); 0 <= m a <= T_max (0.5 %; at a fixed
+    t_f the slack may be loose, sigma > a, so m a < T_min is allowed); fuel = m0 - m_N; the reference's fuel (relative 1e-4), without and with a
+    drag a_ext; ``inf`` for a t_f too short to stop.
+    """
+    rng = np.random.default_rng(seed)
+    lander = VerticalLander()
+    p = lander.params
+
+    def body(case):
+        x0 = np.array([rng.uniform(2000.0, 3500.0), rng.uniform(-220.0, -150.0), p.m0])
+        t_f, N = float(rng.uniform(1.05, 1.15) * 20.6 * x0[0] / 3000.0), 30
+        f_ref, X_ref = _socp_reference(x0, t_f, N, p)
+        if X_ref is None:        # a seed whose start cannot land at this t_f: a later one
+            t_f = 1.3 * t_f
+            f_ref, X_ref = _socp_reference(x0, t_f, N, p)
+        out = fn(x0, t_f, N, p)
+        ok = isinstance(out, tuple) and len(out) == 2
+        case("returns (fuel, X)", ok, f"returned {type(out).__name__}",
+             "return the fuel (kg) and the (3, N+1) array [h; v; m] of the nodes", stop=True)
+        case("a plan where one exists", out[1] is not None and np.isfinite(float(out[0])),
+             f"t_f = {t_f:.1f} s from h0 = {x0[0]:.0f} m, v0 = {x0[1]:.0f} m/s gave fuel "
+             f"{float(out[0]):.4g} (the reference lands with {f_ref:.0f} kg)",
+             "check the signs: a_ext = -g pulls down, the thrust a >= 0 pushes up", stop=True)
+        fuel, X = float(out[0]), np.asarray(out[1], dtype=float)
+        case("shape of X", X.shape == (3, N + 1), f"X has shape {X.shape}, expected {(3, N + 1)}",
+             "stack h, v and m = exp(zeta) of the N+1 nodes as rows", stop=True)
+        dt = t_f / N
+        ends = max(np.max(np.abs(X[:, 0] - x0) / [1.0, 1.0, p.m0 * 1e-3]),
+                   abs(X[0, -1]), abs(X[1, -1]))
+        case("starts at x0 and lands at rest", ends <= 1e-3,
+             f"start and touchdown error {ends:.2g} (m, m/s) <= 1e-3",
+             "fix h_0, v_0, zeta_0 = ln m0, and h_N = 0, v_N = 0")
+        acc = np.diff(X[1]) / dt
+        resid = np.max(np.abs(X[0, 1:] - X[0, :-1] - X[1, :-1] * dt - acc * dt**2 / 2))
+        case("exact discretization", resid <= 1e-3,
+             f"max |h+ - (h + v dt + acc dt^2/2)| = {resid:.2g} m <= 1e-3",
+             "with a held over a period, h+ = h + v dt + (a + a_ext) dt^2/2 (not Euler's h + v dt)")
+        T = X[2, :-1] * (acc + p.gravity(x0[0]))
+        case("thrust up, at most T_max", T.min() >= -5e-3 * p.thrust_max
+             and T.max() <= 1.005 * p.thrust_max,
+             f"thrust m a from {T.min() / 1e3:.0f} to {T.max() / 1e3:.0f} kN (engine at most "
+             f"{p.thrust_max / 1e3:.0f} kN; a = dv/dt + g)",
+             "a >= 0 (the engine points up); the upper bound uses the tangent of exp(-zeta) "
+             "at the lightest mass; gravity pulls down (a_ext = -g)")
+        case("fuel is the mass burned", abs(fuel - (p.m0 - X[2, -1])) <= 1e-6 * p.m0,
+             f"fuel {fuel:.1f} kg, m0 - m_N = {p.m0 - X[2, -1]:.1f} kg",
+             "fuel = m0 - exp(zeta_N), exactly (not a linearization)")
+        err = abs(fuel - f_ref) / f_ref
+        case("minimum fuel (no drag)", err <= 1e-4,
+             f"fuel {fuel:.1f} kg, reference {f_ref:.1f} kg (relative {err:.1e} <= 1e-4)",
+             "minimize dt sum(sigma) subject to |a| <= sigma and the bounds")
+        Xm = 0.5 * (X_ref[:, :-1] + X_ref[:, 1:])
+        a_ext = external_accel(lander, Xm[0:1], Xm[1:2], Xm[2])[0]
+        f2_ref, _ = _socp_reference(x0, t_f, N, p, a_ext)
+        f2, _ = fn(x0, t_f, N, p, a_ext)
+        err2 = abs(float(f2) - f2_ref) / f2_ref
+        case("minimum fuel with drag (a_ext given)", err2 <= 1e-4,
+             f"fuel {float(f2):.1f} kg, reference {f2_ref:.1f} kg (relative {err2:.1e})",
+             "a_ext (N,) replaces -g on each interval: acc_k = a_k + a_ext_k")
+        x_slow = np.array([3000.0, -60.0, p.m0])   # slow: a long arc at the lowest thrust
+        f3_ref, _ = _socp_reference(x_slow, 27.0, N, p)
+        f3 = float(fn(x_slow, 27.0, N, p)[0])
+        err3 = abs(f3 - f3_ref) / f3_ref
+        case("the engine stays on (T >= T_min)", err3 <= 1e-4,
+             f"from h0 = 3000 m, v0 = -60 m/s at t_f = 27 s: fuel {f3:.1f} kg, reference "
+             f"{f3_ref:.1f} kg (relative {err3:.1e})",
+             "the engine cannot be switched off: sigma >= T_min exp(-zeta)")
+        short, _ = fn(x0, 0.3 * t_f, N, p)
+        case("too short to stop", not np.isfinite(float(short)),
+             f"t_f = {0.3 * t_f:.1f} s gives fuel {float(short):.4g}",
+             "return (np.inf, None) when the problem's status is not optimal")
+
+    return run_check("vertical_socp", body, verbose=verbose, blocks="unit07.vertical_socp")
 
 
 def fuel_from_slack(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
@@ -60,7 +144,8 @@ def fuel_from_slack(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              f"{lin:.1f} kg",
              "the mass decays exponentially: m_f = m0 exp(-dt sum(sigma) / (Isp g0))")
 
-    return run_check("fuel_from_slack", body, verbose=verbose)
+    return run_check("fuel_from_slack", body, verbose=verbose,
+                     blocks="unit07.fuel_from_slack")
 
 
 def _random_states(rng, d, K):
@@ -87,7 +172,7 @@ def drag_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
             lift = LanderLift(lander)
             d = lift.d
             X = _random_states(rng, d, 25)
-            ref = lift.features(X)
+            ref = _features_reference(X, lift.k_drag, lift.beta)
             out = np.asarray(fn(X, lift.k_drag, lift.beta), dtype=float)
             case(f"shape (d = {d})", out.shape == ref.shape,
                  f"returned {out.shape}, expected {ref.shape}",
@@ -103,7 +188,8 @@ def drag_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
                  "h is row d-1, v rows d..2d-1, zeta row 2d; q = k_drag exp(-beta h - zeta) |v|"
                  " with |v| the norm over the d velocity rows")
 
-    return run_check("drag_features", body, verbose=verbose)
+    return run_check("drag_features", body, verbose=verbose,
+                     blocks="unit07.drag_features")
 
 
 def horizon_rule(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
@@ -138,4 +224,5 @@ def horizon_rule(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("random cases", worst == 0.0, f"max difference {worst:g} periods on 5 random cases",
              "Np_k = max(n_start - k, 1)")
 
-    return run_check("horizon_rule", body, verbose=verbose)
+    return run_check("horizon_rule", body, verbose=verbose,
+                     blocks="unit07.horizon_rule")

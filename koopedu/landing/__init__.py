@@ -46,10 +46,11 @@ from .score import (
     dispersed_initial_states,
     score,
 )
+from .vertical_socp import vertical_socp
 
 __all__ = [
     # the plant's record and the references
-    "EVENTS", "LandingRun", "LandingPlan", "fuel_optimal", "bang_bang",
+    "EVENTS", "LandingRun", "LandingPlan", "fuel_optimal", "bang_bang", "vertical_socp",
     # scoring and campaigns
     "LandingReport", "score", "CampaignSummary", "campaign_summary",
     "dispersed_initial_states", "SPEED_LIMIT", "MISS_LIMIT",

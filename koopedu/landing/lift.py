@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._grading import reference_for
 from .._validation import ShapeError, as_array, check_positive
 from ..lifting import Lift
 from ..systems.lander import Lander, PlanarLander, VerticalLander
 
-__all__ = ["log_mass_state", "physical_state", "LanderLift", "fuel_from_slack"]
+__all__ = ["log_mass_state", "physical_state", "drag_features", "LanderLift",
+           "fuel_from_slack"]
 
 
 def _check_lander(lander) -> Lander:
@@ -69,6 +71,34 @@ def physical_state(xi) -> np.ndarray:
     return x
 
 
+@reference_for("unit07.drag_features")
+def drag_features(X, k_drag: float, beta: float) -> np.ndarray:
+    """The drag observables [1; q v; q |v|^2; exp(-beta h)] of the landing lift.
+
+    Parameters
+    ----------
+    X : array, shape (2d+1, K)
+        States [r (d, m); v (d, m/s); zeta = ln m] (altitude in row d-1), samples in columns.
+    k_drag : float
+        (1/2) rho0 S_ref C_D, kg/m.
+    beta : float
+        Inverse scale height of rho(h) = rho0 exp(-beta h) (3.8), 1/m.
+
+    Returns
+    -------
+    array, shape (d+3, K)
+        q = k_drag exp(-beta h - zeta) |v| (1/s, the drag acceleration per unit velocity).
+    """
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or X.shape[0] % 2 != 1 or X.shape[0] < 3:
+        raise ValueError(f"`X` must have shape (2d+1, K), got {X.shape}")
+    d = (X.shape[0] - 1) // 2
+    h, v, zeta = X[d - 1], X[d:2 * d], X[2 * d]
+    speed = np.sqrt(np.sum(v * v, axis=0))
+    q = k_drag * np.exp(-beta * h - zeta) * speed
+    return np.vstack([np.ones_like(h), q * v, q * speed ** 2, np.exp(-beta * h)])
+
+
 class LanderLift(Lift):
     """The lift for landing: psi(xi) = [xi; 1; q v; q |v|^2; exp(-beta h)].
 
@@ -91,6 +121,9 @@ class LanderLift(Lift):
         Supplies d and the air data (rho0, beta, S_ref, C_D).
     include_state : bool
         Prepend xi (default, so C = [I 0], Remark 2.1); the controller requires it.
+    features : callable, optional
+        ``features(X, k_drag, beta) -> (d+3, K)``, the drag observables (default
+        :func:`drag_features`); unit 07 passes the learner's own.
 
     Attributes
     ----------
@@ -98,8 +131,11 @@ class LanderLift(Lift):
         The lander's parameters: a model fitted on this lift belongs to this vehicle.
     """
 
-    def __init__(self, lander, *, include_state: bool = True):
+    def __init__(self, lander, *, include_state: bool = True, features=None):
         lander = _check_lander(lander)
+        if features is not None and not callable(features):
+            raise ValueError(f"`features` must be callable, got {features!r}")
+        self._features = drag_features if features is None else features
         self.d = _dim(lander)
         self.n_states = 2 * self.d + 1
         self.include_state = bool(include_state)
@@ -109,13 +145,7 @@ class LanderLift(Lift):
         self.beta = p.beta
 
     def features(self, X):
-        d = self.d
-        h = X[d - 1]
-        v = X[d:2 * d]
-        zeta = X[2 * d]
-        speed = np.sqrt(np.sum(v * v, axis=0))
-        q = self.k_drag * np.exp(-self.beta * h - zeta) * speed
-        return np.vstack([np.ones_like(h), q * v, q * speed ** 2, np.exp(-self.beta * h)])
+        return np.asarray(self._features(X, self.k_drag, self.beta), dtype=float)
 
     def names(self) -> list[str]:
         """Labels of the lifted coordinates."""
@@ -131,6 +161,7 @@ class LanderLift(Lift):
 
 
 
+@reference_for("unit07.fuel_from_slack")
 def fuel_from_slack(sigma, dt: float, m0: float, isp: float, g0: float = 9.81) -> float:
     """Fuel (kg) burned by a thrust-acceleration profile with |a_k| = sigma_k (m/s^2).
 

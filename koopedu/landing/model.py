@@ -192,7 +192,7 @@ def landing_data(lander, *, n_traj: int = 400, n_steps: int = 12, dt: float = 0.
 
 def fit_landing_model(lander, *, dt: float = 0.5, n_traj: int = 400, n_steps: int = 12,
                       seed=0, ridge: float = 1e-8, x0s=None, target: float | None = None,
-                      structure: bool = True) -> KoopmanPredictor:
+                      structure: bool = True, features=None) -> KoopmanPredictor:
     """Data (:func:`landing_data`) + lift (:class:`LanderLift`) + EDMD (2.37) in one call.
 
     With ``structure`` (default) B gets its known structure: the slack sigma acts only on
@@ -217,6 +217,9 @@ def fit_landing_model(lander, *, dt: float = 0.5, n_traj: int = 400, n_steps: in
         (:func:`landing_envelope`).
     structure : bool
         Impose the known structure of B (above).
+    features : callable, optional
+        ``features(X, k_drag, beta)``, the lift's drag observables
+        (:class:`LanderLift`; default :func:`~koopedu.landing.lift.drag_features`).
 
     Returns
     -------
@@ -226,7 +229,7 @@ def fit_landing_model(lander, *, dt: float = 0.5, n_traj: int = 400, n_steps: in
     """
     data = landing_data(lander, n_traj=n_traj, n_steps=n_steps, dt=dt, seed=seed, x0s=x0s,
                         target=target)
-    lift = LanderLift(lander)
+    lift = LanderLift(lander, features=features)
     if not structure:
         return edmd(data, lift, ridge=ridge)
     d = lift.d
