@@ -7,12 +7,14 @@ addition where a widget frontend is running (:func:`widgets_available`).
 - :mod:`koopedu.explore.prediction`: the RBF kind, width, count and ridge against the
   free-run error and the eigenvalues (unit 03);
 - :mod:`koopedu.explore.control`: Koopman MPC's horizon, weights and bounds against
-  closed-loop tracking and time per step (units 05-06).
+  closed-loop tracking and time per step (units 05-06);
+- :mod:`koopedu.explore.landing`: dispersion, thrust reserve and horizon rule against the
+  landing and its fuel gap to the bang-bang optimum (unit 07).
 """
 
 from __future__ import annotations
 
-from . import control, prediction
+from . import control, landing, prediction
 from ._widgets import widgets_available
 
-__all__ = ["control", "prediction", "widgets_available"]
+__all__ = ["control", "landing", "prediction", "widgets_available"]
