@@ -15,7 +15,7 @@ from ..landing.lift import LanderLift
 from ..landing.lift import drag_features as _features_reference
 from ..landing.lift import fuel_from_slack as _fuel_reference
 from ..landing.socp import external_accel
-from ..landing.vertical_socp import vertical_socp as _socp_reference
+from ..landing.vertical_convex import vertical_socp as _socp_reference
 from ..systems.lander import LanderParams, PlanarLander, VerticalLander
 from ._core import CheckReport, run_check
 

@@ -46,7 +46,7 @@ from .score import (
     dispersed_initial_states,
     score,
 )
-from .vertical_socp import vertical_socp
+from .vertical_convex import vertical_socp
 
 __all__ = [
     # the plant's record and the references

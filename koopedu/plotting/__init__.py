@@ -7,7 +7,7 @@
 - :mod:`~koopedu.plotting.control`: tracking, the receding horizon, solve times, the
   controller's belief (units 04-06);
 - :mod:`~koopedu.plotting.landing`: landing trajectories, thrust, the time-to-go search
-  (unit 07), and a landing animated (:mod:`~koopedu.plotting.landing_animation`).
+  (unit 07), and a landing animated (:mod:`~koopedu.plotting.landing_player`).
 
 States are rows and time is columns, as everywhere in koopedu. ``import koopedu`` does
 not import this subpackage (nor matplotlib): ``ke.plotting`` is loaded on first use.
@@ -15,7 +15,7 @@ not import this subpackage (nor matplotlib): ``ke.plotting`` is loaded on first 
 
 from .control import plot_belief, plot_receding_horizon, plot_solve_times, plot_tracking
 from .landing import plot_landing, plot_landing_thrust, plot_landing_trajectories, plot_t_go_search
-from .landing_animation import landing_animation, landing_animation_html
+from .landing_player import landing_animation, landing_animation_html
 from .prediction import (
     plot_angle_range,
     plot_eigenvalues,

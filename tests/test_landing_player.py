@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import koopedu as ke
-from koopedu.plotting.landing_animation import landing_animation_html, landing_frames
+from koopedu.plotting.landing_player import landing_animation_html, landing_frames
 
 
 def _planar_run(K=41):

@@ -135,8 +135,10 @@ def landing_animation_html(run, *, params=None, target: float | None = None,
             f'b.textContent="play";}}}},{interval_ms});}};}})();</script>')
 
 
-def landing_animation(run, **kwargs):
-    """:func:`landing_animation_html` wrapped in ``IPython.display.HTML`` for a notebook."""
+def landing_animation(run, *, params=None, target: float | None = None, n_frames: int = 30,
+                      dpi: int = 60, interval_ms: int = 120, title: str | None = None):
+    """:func:`landing_animation_html` (same arguments) wrapped in ``IPython.display.HTML``."""
     from IPython.display import HTML
 
-    return HTML(landing_animation_html(run, **kwargs))
+    return HTML(landing_animation_html(run, params=params, target=target, n_frames=n_frames,
+                                       dpi=dpi, interval_ms=interval_ms, title=title))
