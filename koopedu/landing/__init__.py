@@ -37,7 +37,7 @@ from .koopman import (
     time_to_go_range,
 )
 from .reference import LandingPlan, bang_bang, fuel_optimal
-from .score import (
+from .scoring import (
     MISS_LIMIT,
     SPEED_LIMIT,
     CampaignSummary,

@@ -17,7 +17,7 @@ from ..run import Run
 from .controller import KoopmanLandingMPC
 from .horizon import time_to_go_range
 from .reference import fuel_optimal
-from .score import campaign_summary, score
+from .scoring import campaign_summary, score
 
 __all__ = ["land", "CampaignResult", "optimum_for", "run_campaign"]
 
