@@ -18,7 +18,6 @@ def _pair(pred, true):
     return pred, true
 
 
-@reference_for("unit03.rmse_per_state")
 def rmse(pred, true, *, per_state: bool = False):
     """Root mean square error (3.1): sqrt( sum_k ||x_pred(k) - x_true(k)||^2 / N ).
 

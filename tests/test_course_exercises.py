@@ -10,7 +10,7 @@ import nbformat
 import pytest
 from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
-from koopedu.course import main
+from koopedu.course import MASTER_PATTERN, main
 from koopedu.course.exercises import (
     ExerciseRow,
     exercise_table,
@@ -144,6 +144,6 @@ def test_formats_and_the_command(tmp_path, capsys):
 def test_the_course_table_has_every_master():
     rows = exercise_table(ROOT / "solutions")
     units = {r.unit for r in rows}
-    masters = {p.name[:2] for p in (ROOT / "solutions").glob("[0-9][0-9]_*.ipynb")}
+    masters = {p.name.split("_", 1)[0] for p in (ROOT / "solutions").glob(MASTER_PATTERN)}
     assert units == masters
     assert all(r.check_summary != "(no such check in koopedu.checks)" for r in rows if r.check)

@@ -238,16 +238,6 @@ def test_check_rbf_polyharmonic():
     assert not chk(lambda r2, k: _ph_good(r2, 3.0), verbose=False).passed  # ignores k
 
 
-def test_check_rmse_per_state():
-    chk = ke.checks.unit03.rmse_per_state
-    assert chk(lambda p, t: np.sqrt(np.mean((p - t) ** 2, axis=1)), verbose=False).passed
-    assert not chk(_stub, verbose=False).passed
-    assert not chk(lambda p, t: np.sqrt(np.mean((p - t) ** 2, axis=0)), verbose=False).passed
-    assert not chk(lambda p, t: np.sqrt(np.sum((p - t) ** 2, axis=1) / (p.shape[1] - 1)),
-                   verbose=False).passed
-    assert not chk(lambda p, t: np.mean(np.abs(p - t), axis=1), verbose=False).passed
-
-
 def test_check_trig_features():
     chk = ke.checks.unit03.trig_features
     assert chk(lambda X, a: np.vstack([np.sin(X[a]), np.cos(X[a])]), verbose=False).passed

@@ -36,7 +36,6 @@ def test_momentum_rejects_bad_states():
     ("unit03.rbf_lift", lambda: ke.RBF_TABLE["inverse_quadratic"](np.ones(3))),
     ("unit03.koopman_fit", lambda: ke.edmd(ke.Snapshots(np.eye(2, 6), np.eye(2, 6, 1), np.ones((1, 6))),
                                           ke.IdentityLift(2), 1e-3)),
-    ("unit03.rmse_per_state", lambda: ke.rmse(np.ones((2, 3)), np.zeros((2, 3)))),
     ("unit03.trig_features", lambda: ke.TrigLift(4, [2])),
     ("unit03.conserved_momentum", lambda: ke.CartPendulum().conserved_momentum(np.zeros(4))),
 ])
@@ -51,7 +50,7 @@ def test_references_are_refused_only_while_their_exercise_is_checked(exercise, c
 @pytest.mark.filterwarnings("ignore::koopedu.SpectralWarning")   # a tiny data set
 def test_the_library_keeps_using_its_references_inside_a_check():
     data = ke.experiments.pendulum_data(n_traj=2, n_steps=100, seed=0)
-    with blocked("unit03.rbf_lift", "unit03.koopman_fit", "unit03.rmse_per_state"):
+    with blocked("unit03.rbf_lift", "unit03.koopman_fit"):
         model = ke.experiments.pendulum_model("inverse_quadratic", 10, data=data)
         x0s, Us = ke.experiments.pendulum_test_set(3, n_steps=20)
         errs = ke.experiments.free_run_errors(model, ke.CartPendulum(), x0s, Us)

@@ -14,11 +14,10 @@ import numpy as np
 from ..data import Snapshots
 from ..edmd import edmd
 from ..lifting import RBF_TABLE, IdentityLift, RBFLift, TrigLift
-from ..metrics import rmse
 from ..systems import CartPendulum, PendulumParams
 from ._core import CheckReport, run_check
 
-__all__ = ["rbf_polyharmonic", "rbf_lift", "koopman_fit", "rmse_per_state",
+__all__ = ["rbf_polyharmonic", "rbf_lift", "koopman_fit",
            "conserved_momentum", "trig_features"]
 
 
@@ -80,42 +79,6 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              f"phi(1e-300) = {small[0]:.3g}", "r^k log r tends to 0 as r -> 0")
 
     return run_check("rbf_polyharmonic", body, verbose=verbose, blocks="unit03.rbf_polyharmonic")
-
-
-def rmse_per_state(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
-    """Check ``fn(pred, true) -> e``, the RMSE (3.1) of each state over time:
-    pred and true have shape (n, T) (states in rows, times in columns) and
-    e[i] = sqrt( sum_k (pred[i, k] - true[i, k])^2 / T ), shape (n,).
-
-    Compared with ``koopedu.rmse(pred, true, per_state=True)`` on random data
-    (relative 1e-12), on a non-square case that exposes a mixed-up axis, and on a
-    constant offset (error exactly the offset).
-    """
-    rng = np.random.default_rng(seed)
-
-    def body(case):
-        n, T = 4, 37
-        true = rng.normal(size=(n, T))
-        pred = true + rng.normal(scale=[[0.1], [1.0], [0.01], [3.0]], size=(n, T))
-        e = np.asarray(fn(pred, true), dtype=float)
-        case("shape", e.shape == (n,), f"(4, 37) arrays gave shape {e.shape}, expected (4,)",
-             "one RMSE per state: average over the time axis (axis=1)", stop=True)
-        want = rmse(pred, true, per_state=True)
-        err = float(np.max(np.abs(e - want) / want))
-        case("matches (3.1) per state", err <= 1e-12, f"max relative error {err:.2e} <= 1e-12",
-             "square the error, average over time, then take the square root")
-        off = np.asarray(fn(true + np.array([[0.5], [-2.0], [0.0], [1.0]]), true), dtype=float)
-        err2 = float(np.max(np.abs(off - [0.5, 2.0, 0.0, 1.0])))
-        case("constant offset d gives |d|", err2 <= 1e-12, f"max error {err2:.2e} <= 1e-12",
-             "the RMSE of a constant offset is its absolute value; divide by T, not T - 1")
-        true2 = rng.normal(size=(2, 5))
-        pred2 = true2 + rng.normal(size=(2, 5))
-        e2 = np.asarray(fn(pred2, true2), dtype=float)
-        ok = e2.shape == (2,) and np.allclose(e2, rmse(pred2, true2, per_state=True), rtol=1e-12)
-        case("other sizes (2 states, 5 times)", ok, f"returned {np.round(e2, 4)}",
-             "do not hard-code n = 4")
-
-    return run_check("rmse_per_state", body, verbose=verbose, blocks="unit03.rmse_per_state")
 
 
 def trig_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:

@@ -36,7 +36,7 @@ class ExerciseRow:
     Attributes
     ----------
     unit : str
-        The unit's two digits, ``"04"``.
+        The unit's number, ``"04"`` (or ``"01b"`` for a unit inserted after 01).
     notebook : str
         The master's file name.
     exercise : str
@@ -140,7 +140,7 @@ def _rows_of(path: Path) -> list[ExerciseRow]:
                 check_cell = None
         check_id = str(ke_meta.get("check", ""))
         rows.append(ExerciseRow(
-            unit=path.name[:2],
+            unit=path.name.split("_", 1)[0],
             notebook=path.name,
             exercise=check_id or str(meta.get("grade_id", "?")),
             grade_id=str(meta.get("grade_id", "")),

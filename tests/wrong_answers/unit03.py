@@ -88,24 +88,6 @@ def koopman_fit(Zx, Zy, U, ridge):
     return m.A, m.B
 ''',
     },
-    "unit03.rmse_per_state": {
-        "mean over the wrong axis": '''
-def rmse_per_state(pred, true):
-    return np.sqrt(np.mean((np.asarray(pred) - np.asarray(true)) ** 2, axis=0))
-''',
-        "no square root (the MSE)": '''
-def rmse_per_state(pred, true):
-    return np.mean((np.asarray(pred) - np.asarray(true)) ** 2, axis=1)
-''',
-        "standard deviation of the error (T - 1, mean removed)": '''
-def rmse_per_state(pred, true):
-    return np.std(np.asarray(pred) - np.asarray(true), axis=1, ddof=1)
-''',
-        WRAPPER: '''
-def rmse_per_state(pred, true):
-    return ke.rmse(pred, true, per_state=True)
-''',
-    },
     "unit03.conserved_momentum": {
         "momentum without the friction term mu x": '''
 def conserved_momentum(X, params):
