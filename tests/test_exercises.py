@@ -155,7 +155,7 @@ def test_the_learner_builds_the_pipeline():
     big: dict[str, list[str]] = {}
     for path in MASTERS:
         nb = nbformat.read(path, as_version=4)
-        unit = path.stem[:2]
+        unit = path.stem.split("_", 1)[0]
         for cell in nb.cells:
             if (cell.cell_type == "code" and cell.metadata.get("nbgrader", {}).get("solution")
                     and _solution_lines(cell.source) >= MIN_LINES):
@@ -164,7 +164,7 @@ def test_the_learner_builds_the_pipeline():
     total = sum(len(v) for v in big.values())
     assert total >= MIN_BIG_TOTAL, f"{total} exercises of >= {MIN_LINES} lines: {big}"
     for path in MASTERS:
-        unit = path.stem[:2]
+        unit = path.stem.split("_", 1)[0]
         if unit != "00":
             assert len(big.get(unit, [])) >= MIN_BIG_PER_UNIT, (
                 f"unit {unit} has {len(big.get(unit, []))} exercise(s) of >= {MIN_LINES} "
