@@ -139,7 +139,7 @@ def cv_error(S, fit: Callable[[Snapshots], object], n_folds: int) -> float:
 
 def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
                    ridge: Sequence[float], n_folds: int = 5, kind: str = "gauss",
-                   seed=0, cv: Callable | None = None) -> list[dict]:
+                   seed=0, cv: Callable | None = None, progress: bool = True) -> list[dict]:
     """Grid search of RBF lifts by trajectory-wise cross-validation, on standardized states.
 
     The trajectories are standardized by :func:`standardize` (each state minus its mean,
@@ -160,6 +160,8 @@ def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
         Seed of the centre selection.
     cv : callable, optional
         A replacement for :func:`cv_error` with its signature (a learner's own).
+    progress : bool
+        Show a progress bar over the grid (tqdm.auto) if it takes longer than about 2 s.
 
     Returns
     -------
@@ -175,19 +177,22 @@ def cross_validate(S, *, n_centers: Sequence[int], eps: Sequence[float],
     Z = standardize(as_array(S, "S", ndim=3))[0]
     cv = cv_error if cv is None else cv
     rows = []
-    for nc in n_centers:
-        for e in eps:
-            for r in ridge:
-                r = check_nonnegative(r, "ridge")
+    grid = [(nc, e, r) for nc in n_centers for e in eps for r in ridge]
+    if progress:
+        from tqdm.auto import tqdm
 
-                def fit(data, nc=nc, e=e, r=r):
-                    centers = select_centers(data.X, int(nc), seed=seed)
-                    with warnings.catch_warnings():
-                        warnings.simplefilter("ignore")
-                        return edmd(data, RBFLift(centers, kind, eps=float(e)), r)
+        grid = tqdm(grid, delay=2.0, desc="cross-validation", leave=False)
+    for nc, e, r in grid:
+        r = check_nonnegative(r, "ridge")
 
-                with np.errstate(over="ignore", invalid="ignore"):
-                    score = cv(Z, fit, n_folds)
-                rows.append({"n_centers": int(nc), "eps": float(e), "ridge": float(r),
-                             "cv_error": float(score) if np.isfinite(score) else np.inf})
+        def fit(data, nc=nc, e=e, r=r):
+            centers = select_centers(data.X, int(nc), seed=seed)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                return edmd(data, RBFLift(centers, kind, eps=float(e)), r)
+
+        with np.errstate(over="ignore", invalid="ignore"):
+            score = cv(Z, fit, n_folds)
+        rows.append({"n_centers": int(nc), "eps": float(e), "ridge": float(r),
+                     "cv_error": float(score) if np.isfinite(score) else np.inf})
     return sorted(rows, key=lambda row: row["cv_error"])

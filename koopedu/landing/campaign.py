@@ -109,7 +109,7 @@ def optimum_for(lander, x0, *, t_go_hint: float | None = None, **kwargs):
 
 
 def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
-                 t_max: float | None = None) -> CampaignResult:
+                 t_max: float | None = None, progress: bool = True) -> CampaignResult:
     """Land from each column of ``x0s`` and score each run against its own optimum.
 
     Parameters
@@ -123,6 +123,9 @@ def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
         False scores without an optimum (no fuel gap).
     t_max : float, optional
         Time limit per landing, s (default as in :func:`land`).
+    progress : bool
+        Show a progress bar over the starts (tqdm.auto) if the campaign takes longer than
+        about 2 s.
 
     Returns
     -------
@@ -136,7 +139,12 @@ def run_campaign(controller: KoopmanLandingMPC, x0s, *, optimum: bool = True,
     if x0s.shape[0] != lander.n_states:
         raise ShapeError(f"`x0s` must have shape ({lander.n_states}, K), found {x0s.shape}")
     runs, plans, reports = [], [], []
-    for k in range(x0s.shape[1]):
+    starts = range(x0s.shape[1])
+    if progress:
+        from tqdm.auto import tqdm
+
+        starts = tqdm(starts, delay=2.0, desc="landing campaign", leave=False)
+    for k in starts:
         run = land(controller, x0s[:, k], t_max=t_max)
         plan = None
         if optimum:
