@@ -30,6 +30,7 @@ import scipy.linalg
 from ._grading import reference_for
 from ._validation import ShapeError, as_array, check_nonnegative, check_positive
 from .data import Snapshots
+from .eigenfunctions import koopman_eigenfunctions
 from .lifting import IdentityLift, Lift
 from .systems import DiscreteSystem
 
@@ -107,11 +108,12 @@ class KoopmanPredictor:
         return ev[np.argsort(-np.abs(ev))]
 
     def eigenfunctions(self, X) -> tuple[np.ndarray, np.ndarray]:
-        """Approximate Koopman eigenfunctions phi_i(x) = w_i^H psi(x) at the columns of X.
+        """Approximate Koopman eigenfunctions phi_i(x) = w_i^T psi(x) at the columns of X.
 
-        w_i are the left eigenvectors of A (w_i^H A = lambda_i w_i^H), so along the
+        w_i are the left eigenvectors of A (w_i^T A = lambda_i w_i^T), so along the
         predictor phi_i(z+) = lambda_i phi_i(z) (Williams, Kevrekidis and Rowley 2015,
-        eq. (15)); each w_i has unit 2-norm.
+        eq. (15)); computed by :func:`koopedu.eigenfunctions.koopman_eigenfunctions`, which
+        scales each w_i so that its entry of largest modulus is 1.
 
         Parameters
         ----------
@@ -124,11 +126,9 @@ class KoopmanPredictor:
         Phi : array, shape (N, K) or (N,), complex
             Row i is phi_i at the columns of X.
         """
-        lam, Wl = scipy.linalg.eig(self.A, left=True, right=False)
-        order = np.argsort(-np.abs(lam), kind="stable")
-        lam, Wl = lam[order], Wl[:, order]
-        Wl = Wl / np.linalg.norm(Wl, axis=0)
-        return lam, Wl.conj().T @ self.lift(as_array(X, "X", ndim=(1, 2)))
+        X = as_array(X, "X", ndim=(1, 2))
+        lam, Phi = koopman_eigenfunctions(self.A, self.lift, X if X.ndim == 2 else X[:, None])
+        return lam, Phi if X.ndim == 2 else Phi[:, 0]
 
     @property
     def spectral_radius(self) -> float:
