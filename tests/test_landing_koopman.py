@@ -7,26 +7,6 @@ import koopedu as ke
 from koopedu.landing import koopman as lk
 
 
-@pytest.fixture(scope="module")
-def planar():
-    return ke.PlanarLander()
-
-
-@pytest.fixture(scope="module")
-def vertical():
-    return ke.VerticalLander()
-
-
-@pytest.fixture(scope="module")
-def planar_model(planar):
-    return lk.fit_landing_model(planar, dt=0.5, seed=0)
-
-
-@pytest.fixture(scope="module")
-def vertical_model(vertical):
-    return lk.fit_landing_model(vertical, dt=0.5, seed=0)
-
-
 # ------------------------------------------------------------------ coordinates, lift
 def test_log_mass_round_trip():
     X = np.array([[10.0, 20.0], [3000.0, 5.0], [100.0, -3.0], [-250.0, -1.0], [55e3, 49e3]])

@@ -8,26 +8,6 @@ import koopedu as ke
 from koopedu.landing import koopman as lk
 
 
-@pytest.fixture(scope="module")
-def vertical():
-    return ke.VerticalLander()
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return ke.PlanarLander()
-
-
-@pytest.fixture(scope="module")
-def vertical_model(vertical):
-    return lk.fit_landing_model(vertical, dt=0.5, seed=0)
-
-
-@pytest.fixture(scope="module")
-def planar_model(planar):
-    return lk.fit_landing_model(planar, dt=0.5, seed=0)
-
-
 def fly(ctrl, x0, t_max=60.0):
     """The receding-horizon loop by hand: every plan and the flown states, substeps included."""
     lander = ctrl.lander

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from .._grading import ReferenceBlocked, blocked, unwrap
 
 __all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict",
-           "exercise_namespace", "from_notebook"]
+           "exercise_namespace", "from_notebook", "answers"]
 
 PASS, FAIL = "PASS", "FAIL"
 
@@ -332,3 +332,25 @@ def from_notebook(path, function: str, reference: Callable, *probe_args,
         return unwrap(reference)
     return fallback(student, reference, *probe_args, name=f"{function} (from {Path(path).name})",
                     verbose=verbose, **probe_kwargs)
+
+
+def answers(table: dict[str, Callable]) -> Callable[[str], Callable]:
+    """The ``reference(exercise)`` function of a unit's checks module, from its table of
+    koopedu's implementations (``{"exercise name": function}``).
+
+    ``reference(name)`` hands the cells that use an exercise koopedu's implementation (for
+    :func:`fallback`); like the library functions it stands for, it is refused to the
+    learner's code while that exercise is checked. An unknown name raises ``ValueError``
+    listing the known ones.
+    """
+    table = dict(table)
+
+    def reference(exercise: str) -> Callable:
+        """koopedu's implementation of one of this unit's exercises (for ``fallback``);
+        like the library functions it stands for, it is refused to your code while that
+        exercise is checked."""
+        if exercise not in table:
+            raise ValueError(f"`exercise` must be one of {sorted(table)}, got {exercise!r}")
+        return table[exercise]
+
+    return reference

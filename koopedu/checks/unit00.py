@@ -11,7 +11,7 @@ import numpy as np
 from .._grading import reference_for
 from ..systems import CartPendulum, PendulumParams, VanDerPol
 from ..systems import rk4_step as _rk4_reference
-from ._core import CheckReport, run_check
+from ._core import CheckReport, answers, run_check
 
 __all__ = ["rk4_step", "pendulum_energy", "reference"]
 
@@ -131,10 +131,4 @@ def _energy_reference(x, M, m, l, g):  # noqa: E741 - the thesis's name for the 
 _ANSWERS = {"rk4_step": _rk4_reference, "pendulum_energy": _energy_reference}
 
 
-def reference(exercise: str):
-    """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
-    library functions it stands for, it is refused to your code while that exercise is
-    checked."""
-    if exercise not in _ANSWERS:
-        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
-    return _ANSWERS[exercise]
+reference = answers(_ANSWERS)

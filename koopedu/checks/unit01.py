@@ -11,7 +11,7 @@ from .._grading import reference_for
 from ..eigenfunctions import koopman_eigenfunctions
 from ..lifting import PolynomialLift
 from ..systems import SlowManifold
-from ._core import CheckReport, run_check
+from ._core import CheckReport, answers, run_check
 
 __all__ = ["slow_manifold_koopman", "edmd_autonomous", "eigenfunctions", "reference"]
 
@@ -207,10 +207,4 @@ _ANSWERS = {"slow_manifold_koopman": _koopman_matrix_reference,
                "eigenfunctions": koopman_eigenfunctions}
 
 
-def reference(exercise: str):
-    """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
-    library functions it stands for, it is refused to your code while that exercise is
-    checked."""
-    if exercise not in _ANSWERS:
-        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
-    return _ANSWERS[exercise]
+reference = answers(_ANSWERS)

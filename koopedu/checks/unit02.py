@@ -14,7 +14,7 @@ from ..data import Snapshots
 from ..edmd import KoopmanPredictor, edmd
 from ..lifting import IdentityLift, PolynomialLift, RBFLift
 from ..metrics import rrmse as _rrmse_reference
-from ._core import CheckReport, run_check
+from ._core import CheckReport, answers, run_check
 
 __all__ = ["edmd_fit", "free_run", "rrmse", "reference"]
 
@@ -217,10 +217,4 @@ _ANSWERS = {"edmd_fit": _edmd_fit_reference, "free_run": _free_run_reference,
                "rrmse": _rrmse_reference}
 
 
-def reference(exercise: str):
-    """koopedu's implementation of one of this unit's exercises (for ``fallback``); like the
-    library functions it stands for, it is refused to your code while that exercise is
-    checked."""
-    if exercise not in _ANSWERS:
-        raise ValueError(f"`exercise` must be one of {sorted(_ANSWERS)}, got {exercise!r}")
-    return _ANSWERS[exercise]
+reference = answers(_ANSWERS)
