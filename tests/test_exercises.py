@@ -27,6 +27,7 @@ from test_checks import checked_cells, imports_cell
 
 import koopedu.course.guard as grading
 from koopedu.course import MASTER_PATTERN, release_notebook
+from koopedu.course.checks._expected import live_answers
 
 ROOT = Path(__file__).resolve().parents[1]
 MASTERS = sorted((ROOT / "solutions").glob(MASTER_PATTERN))
@@ -117,10 +118,15 @@ def test_typical_wrong_answers_fail(path, nb, index, check, function):
         report = _check(check)(ns[function], verbose=False)
         assert not report.passed, (f"{check}: the wrong answer {label!r} passes the public "
                                    f"check\n{report.text()}")
+        assert not any(c.name == "expected values" for c in report.cases), (
+            f"{check}: the public check on the wrong answer {label!r} asked for a value the "
+            "release did not store (its inputs depend on the learner's answer: make that "
+            f"case a property)\n{report.text()}")
 
 
 @pytest.mark.parametrize("path, nb, index, check, function", EXERCISES, ids=IDS)
-def test_hidden_tests_pass_on_the_solution_and_fail_otherwise(path, nb, index, check, function):
+def test_hidden_tests_pass_on_the_solution_and_fail_otherwise(path, nb, index, check, function,
+                                                             masters_live):
     hidden = _hidden_block(nb, index)
     assert hidden.strip(), f"{check}: its check cell has no hidden tests"
     same_as_public = re.compile(
@@ -136,7 +142,8 @@ def test_hidden_tests_pass_on_the_solution_and_fail_otherwise(path, nb, index, c
     for label, source in variants.items():
         ns = _define(nb, source, function, f"{check} {label}")
         try:
-            exec(compile(hidden, f"<hidden tests of {check}>", "exec"), ns)
+            with live_answers(masters_live):      # the master computes, as in koopedu grade
+                exec(compile(hidden, f"<hidden tests of {check}>", "exec"), ns)
         except Exception as exc:  # noqa: BLE001 - any failure of a hidden test
             assert label != "master", f"{check}: the hidden tests fail on the master: {exc!r}"
         else:

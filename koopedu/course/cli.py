@@ -76,6 +76,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--dest", default="notebooks", help="folder of student notebooks (notebooks)")
     r.add_argument("--check", action="store_true",
                    help="write nothing; exit 1 if dest differs from the release of source")
+    r.add_argument("--expected", default=None,
+                   help="folder for the public checks' expected values, computed by the "
+                        "masters (default: koopedu/course/checks/expected in the package)")
     g = sub.add_parser("grade", help="run a learner's notebook (or a folder of them) with "
                                      "the master's hidden tests")
     g.add_argument("submission", help="the learner's notebook, or a folder of submissions")
@@ -112,7 +115,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "release":
-            report = release(args.source, args.dest, check=args.check)
+            from .checks._expected import EXPECTED_DIR
+
+            report = release(args.source, args.dest, check=args.check,
+                             expected=args.expected or EXPECTED_DIR)
             print(report.text())
             return 1 if (args.check and report.drift) else 0
         if args.command == "grade" and Path(args.submission).is_dir():

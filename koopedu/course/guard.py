@@ -39,6 +39,7 @@ library; the table and the state it reads are fixed in closures then.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import importlib
 import inspect
 import pkgutil
@@ -52,7 +53,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 __all__ = ["ANSWERS", "ReferenceBlocked", "reference_for", "blocked", "references", "unwrap",
-           "live", "seal"]
+           "live", "seal", "trusted"]
 
 #: The library's own answer to each exercise: ``{exercise id: (public path, ...)}``.
 #:
@@ -139,11 +140,30 @@ def _from_koopedu(depth: int) -> bool:
     return caller == "koopedu" or caller.startswith("koopedu.")
 
 
+_TRUSTED: contextvars.ContextVar[bool] = contextvars.ContextVar("koopedu_trusted",
+                                                                default=False)
+
+
+@contextmanager
+def trusted() -> Iterator[None]:
+    """Let the code run inside this block call the answers of blocked exercises.
+
+    The checks compute an expected value with the master's own definitions (code outside
+    koopedu, on the grader's side) inside this block. It lifts :func:`blocked` only: the
+    learner's process of ``koopedu grade`` is guarded by :func:`seal`, which ignores it.
+    """
+    token = _TRUSTED.set(True)
+    try:
+        yield
+    finally:
+        _TRUSTED.reset(token)
+
+
 def _refuse(ids: tuple[str, ...], public: str) -> None:
     """Raise :class:`ReferenceBlocked` if one of ``ids`` is being checked and the call
     comes from outside koopedu (the caller of the wrapper that calls this)."""
     hit = [e for e in ids if _ACTIVE.get(e)]
-    if not hit or _from_koopedu(2):
+    if not hit or _TRUSTED.get() or _from_koopedu(2):
         return
     raise ReferenceBlocked(
         f"{public} is the library's own answer to exercise {hit[0]}, so it is not available "

@@ -329,6 +329,8 @@ class ReleaseReport:
     extra : list of Path
         ``NN_*.ipynb`` files in ``dest`` without a master (deleted, unless ``check``).
     check : bool
+    expected : list of Path
+        The files of stored expected values written (one per unit).
     """
 
     source: Path
@@ -338,6 +340,7 @@ class ReleaseReport:
     missing: list[Path] = field(default_factory=list)
     extra: list[Path] = field(default_factory=list)
     check: bool = False
+    expected: list[Path] = field(default_factory=list)
 
     @property
     def drift(self) -> bool:
@@ -364,13 +367,16 @@ class ReleaseReport:
                 lines.append(f"wrote {p}")
             for p in self.extra:
                 lines.append(f"removed {p} (no master)")
+            if self.expected:
+                lines.append(f"stored the public checks' expected values of "
+                             f"{len(self.expected)} units in {self.expected[0].parent}")
             lines.append(f"released {len(self.notebooks)} notebooks from {self.source} to "
                          f"{self.dest} ({len(self.missing) + len(self.changed)} written)")
         return "\n".join(lines)
 
 
 def release(source: str | os.PathLike = "solutions", dest: str | os.PathLike = "notebooks",
-            check: bool = False) -> ReleaseReport:
+            check: bool = False, expected: str | os.PathLike | None = None) -> ReleaseReport:
     """Release every master ``source/NN_*.ipynb`` to ``dest/NN_*.ipynb``.
 
     Parameters
@@ -384,6 +390,11 @@ def release(source: str | os.PathLike = "solutions", dest: str | os.PathLike = "
         (``report.drift``). Here and when deciding what to write, a student notebook
         that differs only in ``language_info.version`` (released on another Python)
         counts as unchanged.
+    expected : path, optional
+        Where to store the public checks' expected values, computed by the masters' own
+        answers (:func:`koopedu.course.checks._expected.record`; the ``koopedu release``
+        command stores them in the package, ``koopedu/course/checks/expected/``). Not
+        written with ``check``.
 
     Returns
     -------
@@ -431,4 +442,8 @@ def release(source: str | os.PathLike = "solutions", dest: str | os.PathLike = "
             nbformat.write(nbformat.reads(texts[target], as_version=4), target)
         for p in report.extra:
             p.unlink()
+        if expected is not None:
+            from .checks._expected import record
+
+            report.expected = sorted(record(masters, expected).values())
     return report

@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 from koopedu.course.guard import ReferenceBlocked, blocked, live, unwrap
 
+from ._expected import NoStoredValue
+
 __all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict",
            "exercise_namespace", "from_notebook", "answers"]
 
@@ -128,6 +130,9 @@ def run_check(exercise: str, body: Callable[[Callable[..., None]], None], *,
             body(case)
     except _Stop:
         pass
+    except NoStoredValue as exc:
+        report.cases.append(Case("expected values", False, str(exc),
+                                 "call the check with its default arguments"))
     except ReferenceBlocked as exc:
         report.cases.append(Case("your function is your own", False, str(exc),
                                  "write the computation with numpy (and the helpers the "

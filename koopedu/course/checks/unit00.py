@@ -1,7 +1,9 @@
 """Checks for unit 00 (welcome): the RK4 step and the cart-pendulum energy.
 
-Each check compares the learner's function with koopedu's reference on seeded random
-inputs and says which tolerance it used. See :mod:`koopedu.course.checks._core`.
+Each check compares the learner's function on seeded random inputs with the values the
+master's answer gave on them (stored by ``koopedu release``, :mod:`._expected`), tests
+properties that need no stored value (shapes, the convergence order, conservation), and
+says which tolerance it used. See :mod:`koopedu.course.checks._core`.
 """
 
 from __future__ import annotations
@@ -10,9 +12,13 @@ import numpy as np
 
 from koopedu.course.guard import reference_for
 from koopedu.systems import CartPendulum, PendulumParams, VanDerPol
-from koopedu.systems import rk4_step as _rk4_reference
+from koopedu.systems import rk4_step as _rk4_library
 
 from ._core import CheckReport, answers, run_check
+from ._expected import Answer
+
+_RK4 = Answer("unit00.rk4_step")
+_ENERGY = Answer("unit00.pendulum_energy")
 
 __all__ = ["rk4_step", "pendulum_energy", "reference"]
 
@@ -24,9 +30,8 @@ def _linear_rhs(A, B):
 def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(f, x, u, dt) -> x_next``, one classical Runge-Kutta step (zero-order hold).
 
-    Properties: the output has the shape of ``x``; it matches
-    :func:`koopedu.systems.rk4_step` on a random linear system and on Van der Pol (to
-    1e-12, relative); the global error on dx/dt = -x over 1 s shrinks like dt^4
+    Properties: the output has the shape of ``x``; it matches the master's step on a
+    random linear system and on Van der Pol (to 1e-12, relative); the global error on dx/dt = -x over 1 s shrinks like dt^4
     (observed order between 3.7 and 4.3), which Euler (order 1) or a wrong last stage
     (order 2, the bug in Korda and Mezic's code) cannot reach.
     """
@@ -44,7 +49,7 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("shape", out.shape == x.shape, f"returned shape {out.shape}, expected {x.shape}",
              "the step returns the next state, an array shaped like x (not a slope or a "
              "list of stages)", stop=True)
-        ref = _rk4_reference(f, x, u, dt)
+        ref = _RK4.value("linear system", lambda rk4: rk4(f, x, u, dt), A, B, x, u, dt)
         err = float(np.max(np.abs(out - ref)) / max(1.0, np.max(np.abs(ref))))
         one_ok = err <= 1e-12
         case("linear system, one step", one_ok, f"max relative error {err:.2e} <= 1e-12",
@@ -55,7 +60,7 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         X = rng.uniform(-1, 1, size=(2, 5))
         U = rng.uniform(-1, 1, size=(1, 5))
         out = np.asarray(fn(vdp._rhs, X, U, 0.05), dtype=float)
-        ref = _rk4_reference(vdp._rhs, X, U, 0.05)
+        ref = _RK4.value("Van der Pol", lambda rk4: rk4(vdp._rhs, X, U, 0.05), X, U, 0.05)
         err = float(np.max(np.abs(out - ref))) if out.shape == ref.shape else np.inf
         hint = ("the single state is right but columns are not: use only f, x, u and dt "
                 "with array arithmetic (no loops over rows, no fixed shapes)") if one_ok else (
@@ -88,8 +93,8 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     E = 1/2 (M+m) x_dot^2 + m l cos(theta) x_dot theta_dot + 1/2 m l^2 theta_dot^2
     + m g l cos(theta), from the bob position (2.46) of the thesis, x_G = x + l sin(theta),
     y_G = l cos(theta); for x of shape (4,) or (4, T).
-    Compared with :meth:`koopedu.CartPendulum.energy` on random states and parameters
-    (relative tolerance 1e-10), and checked to be conserved along a
+    Compared with the master's energy on random states and parameters (relative
+    tolerance 1e-10), and checked to be conserved along a
     frictionless, unforced simulation (relative drift <= 1e-4; RK4 alone gives ~1e-6).
     """
     rng = np.random.default_rng(seed)
@@ -104,12 +109,12 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "for x of shape (4,) return a scalar", stop=True)
         X = rng.uniform([-1, -2, -np.pi, -5], [1, 2, np.pi, 5], size=(6, 4)).T
         E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
-        ref = pend.energy(X)
+        ref = np.asarray(_ENERGY(X, p.M, p.m, p.l, p.g), dtype=float)
         ok_shape = E.shape == ref.shape
         case("states as columns", ok_shape, f"x of shape (4, 6) gave {E.shape}, expected (6,)",
              "index the rows: x_dot = x[1], theta = x[2], theta_dot = x[3]", stop=True)
         err = float(np.max(np.abs(E - ref)) / np.max(np.abs(ref)))
-        case("matches CartPendulum.energy", err <= 1e-10,
+        case("matches the expected energy", err <= 1e-10,
              f"max relative error {err:.2e} <= 1e-10 on 6 random states",
              "differentiate x_G and y_G with the chain rule (theta depends on time), square "
              "and add them, and check every sign and factor 1/2 of the cross term "
@@ -125,11 +130,14 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 
 
 @reference_for("unit00.pendulum_energy")
-def _energy_reference(x, M, m, l, g):  # noqa: E741 - the thesis's name for the length
+def _energy_library(x, M, m, l, g):  # noqa: E741 - the thesis's name for the length
+    """The library's :meth:`koopedu.CartPendulum.energy` with the exercise's signature."""
     return CartPendulum(PendulumParams(M=M, m=m, l=l, g=g)).energy(x)
 
 
-_ANSWERS = {"rk4_step": _rk4_reference, "pendulum_energy": _energy_reference}
+#: What the cells after an unfinished exercise use: the library's routine, with the
+#: exercise's signature (:func:`koopedu.course.checks.fallback`).
+_ANSWERS = {"rk4_step": _rk4_library, "pendulum_energy": _energy_library}
 
 
 reference = answers(_ANSWERS)

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import nbformat
 
+from ..checks._expected import live_answers, master_answers
 from ..markers import _nbgrader, _source
 from .remote import (
     HIDDEN_MODULE,
@@ -254,9 +255,11 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
                      if (m := _nbgrader(c)).get("grade") and m.get("solution")
                      and "grade_id" in m]
     namespace, protected = _grader_namespace(master_nb, Path(master), report.notes)
+    answers = master_answers(master)            # the expected values of the hidden tests
     outcome: dict[str, str | None] = {}        # grade_id -> why lost ("" for full points)
     stopped: tuple[int, str] | None = None      # (cell index, why) once the process is gone
-    with Worker(Path(submission).resolve().parent, env=_learner_env()) as worker:
+    with live_answers(answers), Worker(Path(submission).resolve().parent,
+                                       env=_learner_env()) as worker:
         for index, cell in enumerate(sub_nb.cells):
             if cell.get("cell_type") != "code":
                 continue
