@@ -48,6 +48,20 @@ def _wrong_answers() -> dict[str, dict[str, str]]:
 WRONG = _wrong_answers()
 
 
+def _right_answers() -> dict[str, dict[str, str]]:
+    out: dict[str, dict[str, str]] = {}
+    for info in pkgutil.iter_modules(wrong_answers.__path__):
+        module = importlib.import_module(f"{wrong_answers.__name__}.{info.name}")
+        for key, value in getattr(module, "RIGHT", {}).items():
+            out.setdefault(key, {}).update(value)
+    return out
+
+
+#: Correct alternatives to the masters (``RIGHT`` in tests/wrong_answers/unitNN.py):
+#: another algorithm or style that the specification allows; each must pass.
+RIGHT = _right_answers()
+
+
 def _exercises():
     for path in MASTERS:
         nb = nbformat.read(path, as_version=4)
@@ -148,6 +162,21 @@ def test_hidden_tests_pass_on_the_solution_and_fail_otherwise(path, nb, index, c
             assert label != "master", f"{check}: the hidden tests fail on the master: {exc!r}"
         else:
             assert label == "master", f"{check}: the hidden tests pass on the {label}"
+
+
+RIGHT_CASES = [(p, nb, i, c, f, label) for p, nb, i, c, f in EXERCISES
+               for label in RIGHT.get(c, {})]
+
+
+@pytest.mark.parametrize("path, nb, index, check, function, label", RIGHT_CASES,
+                         ids=[f"{c}-{lab}" for _, _, _, c, _, lab in RIGHT_CASES])
+def test_correct_alternatives_pass_the_public_check_and_the_hidden_tests(
+        path, nb, index, check, function, label, masters_live):
+    ns = _define(nb, RIGHT[check][label], function, f"{check} correct alternative {label!r}")
+    report = _check(check)(ns[function], verbose=False)
+    assert report.passed, f"{check}: the correct alternative {label!r} fails\n{report.text()}"
+    with live_answers(masters_live):
+        exec(compile(_hidden_block(nb, index), f"<hidden tests of {check}>", "exec"), ns)
 
 
 @pytest.mark.parametrize("path, nb, index, check, function", EXERCISES, ids=IDS)

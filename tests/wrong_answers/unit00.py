@@ -55,3 +55,18 @@ def pendulum_energy(x, M, m, l, g):
 ''',
     },
 }
+
+
+RIGHT = {
+    "unit00.rk4_step": {
+        "stages in a loop with Butcher weights": '''
+def rk4_step(f, x, u, dt):
+    c, w = (0.0, 0.5, 0.5, 1.0), (1.0, 2.0, 2.0, 1.0)
+    ks, k = [], None
+    for ci in c:
+        k = f(x if k is None else x + ci * dt * k, u)
+        ks.append(k)
+    return x + dt / 6.0 * sum(wi * ki for wi, ki in zip(w, ks))
+''',
+    },
+}
