@@ -340,6 +340,9 @@ def record(masters, dest: str | Path = EXPECTED_DIR) -> dict[str, Path]:
     written = {}
     for unit, values in sorted(by_unit.items()):
         target = dest / f"{unit}.json"
+        if not values:                  # a unit whose checks need no stored value
+            target.unlink(missing_ok=True)
+            continue
         body = {"made_by": "koopedu release, from the master's own answers",
                 "masters": sorted(set(sources[unit])),
                 "values": {eid: dict(sorted(v.items())) for eid, v in sorted(values.items())}}
