@@ -42,23 +42,34 @@ Command line (console script ``koopedu``, or ``python -m koopedu.course``)::
     koopedu exercises [--folder solutions] [--format text|markdown]
 """
 
-from .cli import _find_notebooks, main  # noqa: F401 - the lab's folder search, for tests
-from .exercises import ExerciseRow, exercise_table, format_table, proposed_points
-from .grading import GradeReport, grade
-from .markers import (
-    BEGIN_HIDDEN,
-    BEGIN_SOLUTION,
-    CODE_STUB,
-    END_HIDDEN,
-    END_SOLUTION,
-    MASTER_PATTERN,
-    STUB_PREFIX,
-    TEXT_STUB,
-    Problem,
-    ReleaseError,
-    trivial_line,
-)
-from .releasing import ReleaseReport, notebook_text, release, release_notebook
+import importlib
+
+#: Where each public name lives; imported on first use (PEP 562), so that a notebook's
+#: ``from koopedu.course import checks`` loads neither nbformat nor the release tooling.
+_LAZY = {
+    **dict.fromkeys(("_find_notebooks", "main"), "cli"),
+    **dict.fromkeys(("ExerciseRow", "exercise_table", "format_table", "proposed_points"),
+                    "exercises"),
+    **dict.fromkeys(("GradeReport", "grade"), "grading"),
+    **dict.fromkeys(("BEGIN_HIDDEN", "BEGIN_SOLUTION", "CODE_STUB", "END_HIDDEN",
+                     "END_SOLUTION", "MASTER_PATTERN", "STUB_PREFIX", "TEXT_STUB", "Problem",
+                     "ReleaseError", "trivial_line"), "markers"),
+    **dict.fromkeys(("ReleaseReport", "notebook_text", "release", "release_notebook"),
+                    "releasing"),
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f"{__name__}.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __all__ = [
     "BEGIN_SOLUTION",

@@ -26,8 +26,6 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import nbformat
-
 from ..checks._expected import live_answers, master_answers
 from ..markers import _nbgrader, _source
 from .remote import (
@@ -239,6 +237,8 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
     ValueError
         If ``master`` has no graded cells or ``timeout`` is not positive.
     """
+    import nbformat
+
     if not (isinstance(timeout, int) and not isinstance(timeout, bool) and timeout > 0):
         raise ValueError(f"`timeout` must be a positive whole number of seconds, got {timeout!r}")
     start = time.monotonic()
@@ -302,6 +302,8 @@ def grade(submission: str | os.PathLike, master: str | os.PathLike, *, timeout: 
 
 
 def _stream(cell, text: str) -> None:
+    import nbformat
+
     if text:
         cell.outputs.append(nbformat.v4.new_output("stream", name="stdout", text=text))
 
@@ -309,6 +311,8 @@ def _stream(cell, text: str) -> None:
 def _run_learner_cell(worker: Worker, cell, index: int, timeout: int, notes: list[str]) -> None:
     """Run one of the learner's cells in the learner's process (its errors cost nothing
     by themselves: the check cells decide)."""
+    import nbformat
+
     try:
         reply = worker.run_cell(_source(cell))
     except GradeStop:
@@ -327,6 +331,8 @@ def _run_learner_cell(worker: Worker, cell, index: int, timeout: int, notes: lis
 def _run_check_cell(worker: Worker, cell, gid: str, namespace: dict, protected: set[str],
                     timeout: int) -> str:
     """Run the master's check cell here; "" if it passed, else why it lost its points."""
+    import nbformat
+
     source = _python(cell.source)
     buffer = io.StringIO()
     error: BaseException | None = None
