@@ -48,7 +48,7 @@ _CACHE: dict[str, dict] = {}
 
 
 _FUNCTIONS = (types.FunctionType, types.MethodType, types.BuiltinFunctionType,
-              functools.partial)
+              functools.partial, np.ufunc)
 
 
 class NoStoredValue(LookupError):
@@ -127,6 +127,9 @@ def encode(value):
         return {"float": _float(value)}
     if isinstance(value, (complex, np.complexfloating)):
         return {"complex": [_float(value.real), _float(value.imag)]}
+    if isinstance(value, np.ndarray) and value.dtype.kind == "b":
+        return {"array": [bool(x) for x in value.ravel()], "shape": list(value.shape),
+                "dtype": "|b1"}
     if isinstance(value, np.ndarray):
         if value.dtype.kind == "c":
             data = [[_float(x) for x in value.real.ravel()],
@@ -171,8 +174,9 @@ def decode(data):
     if kind == "array":
         dtype, shape = np.dtype(data["dtype"]), tuple(data["shape"])
         if dtype.kind == "c":
-            re, im = (np.array([_unfloat(x) for x in p], dtype=float) for p in payload)
-            return (re + 1j * im).astype(dtype).reshape(shape)
+            out = np.empty(len(payload[0]), dtype=dtype)
+            out.real, out.imag = ([_unfloat(x) for x in p] for p in payload)
+            return out.reshape(shape)
         if dtype.kind == "f":
             return np.array([_unfloat(x) for x in payload], dtype=dtype).reshape(shape)
         return np.array(payload, dtype=dtype).reshape(shape)
