@@ -119,3 +119,13 @@ def test_a_master_without_its_function_is_refused(tmp_path):
     nbformat.write(nb, bad)
     with pytest.raises(ValueError, match="rk4_step"):
         ex.master_answers(bad)
+
+
+def test_a_kernel_told_where_the_masters_are_computes_any_case(monkeypatch):
+    """nbgrader's autograder runs the hidden tests in the submission's kernel: with
+    KOOPEDU_MASTERS set there, the masters compute the hidden cases."""
+    rk4 = ex.master_answers(WELCOME)["unit00.rk4_step"]
+    monkeypatch.setenv("KOOPEDU_MASTERS", str(WELCOME.parent))
+    assert checks.unit00.rk4_step(rk4, verbose=False, seed=7).passed
+    assert not checks.unit00.rk4_step(lambda f, x, u, dt: x + dt * f(x, u), verbose=False,
+                                      seed=7).passed

@@ -11,7 +11,9 @@ inputs, and the value comes from one of two places.
   called with its default arguments finds every value it needs; one called with other
   arguments (another seed or size) finds none and says so.
 - **Live** (the instructor's side: ``koopedu grade``, ``koopedu release``, the test suite):
-  the master's own definitions, set with :func:`live_answers`, compute the value. The
+  the master's own definitions, set with :func:`live_answers`, compute the value. A
+  grader that runs the hidden tests in the submission's kernel (nbgrader's autograder)
+  sets ``KOOPEDU_MASTERS`` to the folder of masters instead. The
   hidden tests call the checks with other seeds and sizes than the public ones, so they
   run only where the master is.
 
@@ -26,6 +28,7 @@ import functools
 import hashlib
 import json
 import math
+import os
 import types
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
@@ -223,6 +226,20 @@ def recording() -> Iterator[dict]:
         _RECORD.reset(token)
 
 
+_FROM_ENV: dict[str, dict[str, Callable]] = {}
+
+
+def _masters_from(folder: str) -> dict[str, Callable]:
+    """Every master's answers in ``folder`` (``KOOPEDU_MASTERS``, for a grader that runs
+    the hidden tests in the submission's own kernel, as nbgrader's autograder does)."""
+    if folder not in _FROM_ENV:
+        answers: dict[str, Callable] = {}
+        for path in sorted(Path(folder).glob("[0-9]*.ipynb")):
+            answers.update(master_answers(path))
+        _FROM_ENV[folder] = answers
+    return _FROM_ENV[folder]
+
+
 class Answer:
     """The answer to one exercise, as a check sees it: values on inputs, never code.
 
@@ -247,6 +264,8 @@ class Answer:
     def value(self, label: str, compute: Callable[[Callable], object], *inputs, **named):
         key = digest(self.exercise, label, inputs, named)
         live = _LIVE.get()
+        if live is None and os.environ.get("KOOPEDU_MASTERS"):
+            live = _masters_from(os.environ["KOOPEDU_MASTERS"])
         if live is not None and self.exercise in live:
             from koopedu.course.guard import trusted
 
