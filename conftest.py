@@ -11,6 +11,11 @@ inherit it:
   CPU time of unit 02 fell from 13.3 s to 6.5 s; loops of small matrix products, as in
   free runs and MPC steps, were 5-10x slower with the threads fighting over 2 cores).
 
+A master's check cells hold hidden tests, which call the checks on cases without stored
+expected values: the kernel nbval starts for a master in ``solutions/`` gets
+``KOOPEDU_MASTERS`` (the masters compute those cases, as for nbgrader's autograder); the
+test process itself never has it, so the unit tests see what a learner's kernel sees.
+
 At the end of a run it prints the time per notebook (the sum over its cells, under nbval;
 and the book build's and the browser's own per-notebook times, which those tests record
 as ``("notebook", (label, seconds))`` properties), slowest first, beside pytest's
@@ -44,6 +49,23 @@ def _close_figures():
     plt = sys.modules.get("matplotlib.pyplot")
     if plt is not None:
         plt.close("all")
+
+
+_SOLUTIONS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "solutions")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    """Start a master's kernel (the first cell's setup) with ``KOOPEDU_MASTERS`` set."""
+    path = str(getattr(item, "path", item.fspath))
+    master = path.endswith(".ipynb") and os.path.dirname(path) == _SOLUTIONS
+    if master:
+        os.environ["KOOPEDU_MASTERS"] = _SOLUTIONS
+    try:
+        yield
+    finally:
+        if master:
+            os.environ.pop("KOOPEDU_MASTERS", None)
 
 
 def pytest_runtest_logreport(report):

@@ -12,8 +12,10 @@ inputs, and the value comes from one of two places.
   arguments (another seed or size) finds none and says so.
 - **Live** (the instructor's side: ``koopedu grade``, ``koopedu release``, the test suite):
   the master's own definitions, set with :func:`live_answers`, compute the value. A
-  grader that runs the hidden tests in the submission's kernel (nbgrader's autograder)
-  sets ``KOOPEDU_MASTERS`` to the folder of masters instead. The
+  grader that runs the hidden tests in the submission's kernel (nbgrader's autograder,
+  nbval on the masters) sets ``KOOPEDU_MASTERS`` to the folder of masters instead: then
+  a case without a stored value is computed by the masters (the stored ones still serve
+  the public cases). The
   hidden tests call the checks with other seeds and sizes than the public ones, so they
   run only where the master is.
 
@@ -264,8 +266,10 @@ class Answer:
     def value(self, label: str, compute: Callable[[Callable], object], *inputs, **named):
         key = digest(self.exercise, label, inputs, named)
         live = _LIVE.get()
-        if live is None and os.environ.get("KOOPEDU_MASTERS"):
-            live = _masters_from(os.environ["KOOPEDU_MASTERS"])
+        unit = self.exercise.partition(".")[0]
+        table = stored_values(unit).get(self.exercise, {})
+        if live is None and key not in table and os.environ.get("KOOPEDU_MASTERS"):
+            live = _masters_from(os.environ["KOOPEDU_MASTERS"])   # a hidden case, nbgrader
         if live is not None and self.exercise in live:
             from koopedu.course.guard import trusted
 
@@ -281,8 +285,6 @@ class Answer:
                 table[key] = data
                 return decode(data)
             return result
-        unit = self.exercise.partition(".")[0]
-        table = stored_values(unit).get(self.exercise, {})
         if key not in table:
             raise NoStoredValue(
                 f"no stored expected value of {self.exercise} for this case: the public "
