@@ -67,8 +67,11 @@ class DenseMPC(ke.mpc._linear.LinearMPC):
         Abar, Bbar = ke.mpc.condense.prediction_matrices(self.A, self.B, Np)
         H, G, D = ke.mpc.condense.condensed_cost(Abar, Bbar, self.Cy, self.Q, self.R,
                                                  self.QN, Np)
-        L, S, M, c = checks.unit04.reference_constraint_matrices(
-            Abar, Bbar, self.Cc, Np, self.u_min, self.u_max, self.y_min, self.y_max)
+        L, M, c = ke.mpc.condense.constraint_matrices(
+            Abar, Bbar, self.Cc, Np, u_min=self.u_min, u_max=self.u_max, y_min=self.y_min,
+            y_max=self.y_max)
+        I_s = np.eye(self.n_con * Np)                # s = [s_1; ...; s_Np]
+        S = np.vstack([np.zeros((2 * m * Np, I_s.shape[1])), -I_s, -I_s])
         keep = np.isfinite(c)                        # an infinite bound is no row at all
         L, S, M, c = L[keep], S[keep], M[keep], c[keep]
         self._U = cp.Variable(m * Np)                # U = [u_0; ...; u_{Np-1}]
