@@ -117,6 +117,20 @@ WRONG = {
             "    return Abar, Bbar"),
         "the inputs in reverse order (A^j B in block (i, j))": _variant(
             _PREDICTION, "powers[i - 1 - j] @ B", "powers[j] @ B"),
+        "the running power updated in place on the caller's A (P = A; P @= A)": _variant(
+            _PREDICTION, """    powers = [np.eye(N)]
+    for _ in range(horizon):
+        powers.append(A @ powers[-1])""", """    powers = [np.eye(N)]
+    P = A
+    for _ in range(horizon):
+        powers.append(P.copy())
+        P @= A"""),
+        "powers from the eigenvalues' moduli |lambda|^i (right for positive eigenvalues)": _variant(
+            _PREDICTION, """    powers = [np.eye(N)]
+    for _ in range(horizon):
+        powers.append(A @ powers[-1])""", """    lam, V = np.linalg.eig(A)
+    Vinv = np.linalg.inv(V)
+    powers = [np.real(V @ np.diag(np.abs(lam) ** i) @ Vinv) for i in range(horizon + 1)]"""),
         "wrapper of the library's reference": (
             "def prediction_matrices(A, B, horizon):\n"
             "    return ke.mpc.condense.prediction_matrices(A, B, horizon)\n"),
@@ -130,6 +144,10 @@ WRONG = {
             _COST, "    Qbar[-p:, -p:] = QN\n", ""),
         "the sign of the reference term": _variant(
             _COST, "D = -2.0 * By.T @ Qbar", "D = 2.0 * By.T @ Qbar"),
+        "QN added to Q on the last block (Q + QN at the terminal step)": _variant(
+            _COST, "Qbar[-p:, -p:] = QN", "Qbar[-p:, -p:] += QN"),
+        "the terminal weight on the first step (QN on y_0)": _variant(
+            _COST, "Qbar[-p:, -p:] = QN", "Qbar[:p, :p] = QN"),
         "wrapper of the library's reference": (
             "def condensed_cost(Abar, Bbar, Cy, Q, R, QN, horizon):\n"
             "    return ke.mpc.condense.condensed_cost(Abar, Bbar, Cy, Q, R, QN, horizon)\n"),
@@ -151,6 +169,20 @@ WRONG = {
         "output rows of y_0 ... y_(Np-1) (off by one step)": _variant(
             _CONSTRAINTS, "(Cbar @ Abar)[q:], (Cbar @ Bbar)[q:]",
             "(Cbar @ Abar)[:-q], (Cbar @ Bbar)[:-q]"),
+        "the bounds stacked by a matrix product (0 * inf = NaN beside an unbounded input)":
+            _variant(_CONSTRAINTS,
+                     "c = np.concatenate([np.tile(u_max, horizon), -np.tile(u_min, horizon),",
+                     "Ku, Ky = np.kron(np.ones((horizon, 1)), np.eye(m)), "
+                     "np.kron(np.ones((horizon, 1)), np.eye(q))\n"
+                     "    c = np.concatenate([Ku @ u_max, -(Ku @ u_min), Ky @ y_max, "
+                     "-(Ky @ y_min)])\n"
+                     "    c = np.concatenate([np.tile(u_max, horizon), -np.tile(u_min, horizon),")
+            .replace("    c = np.concatenate([np.tile(u_max, horizon), -np.tile(u_min, horizon),\n"
+                     "                        np.tile(y_max, horizon), -np.tile(y_min, horizon)])\n",
+                     ""),
+        "the rows of infinite bounds left out (fewer rows than specified)": _variant(
+            _CONSTRAINTS, "    return L, S, M, c\n",
+            "    keep = np.isfinite(c)\n    return L[keep], S[keep], M[keep], c[keep]\n"),
         "wrapper of the library's reference": (
             "def constraint_matrices(Abar, Bbar, Cc, horizon, u_min, u_max, y_min, y_max):\n"
             "    L, M, c = ke.mpc.condense.constraint_matrices(\n"
@@ -194,11 +226,190 @@ WRONG = {
             _DENSE, "keep = np.isfinite(c)",
             "keep = np.isfinite(c)\n"
             "        keep[m * Np:2 * m * Np] = False"),
+        "S not filtered with the other rows (fails once a bound is infinite)": _variant(
+            _DENSE, "L, S, M, c = L[keep], S[keep], M[keep], c[keep]",
+            "L, M, c = L[keep], M[keep], c[keep]"),
+        "the lower output rows without their slack (a hard lower bound)": _variant(
+            _DENSE, "S = np.vstack([np.zeros((2 * m * Np, I_s.shape[1])), -I_s, -I_s])",
+            "S = np.vstack([np.zeros((2 * m * Np, I_s.shape[1])), -I_s, 0 * I_s])"),
         "wrapper of the library's reference": (
             "class DenseMPC(ke.KoopmanMPC):\n"
             "    def __init__(self, model, horizon=100, *, solver=\"CLARABEL\",\n"
             "                 solver_options=None, **problem):\n"
             "        super().__init__(model, horizon, path=\"cvxpy\", solver=solver,\n"
             "                         solver_options=solver_options, **problem)\n"),
+    },
+}
+
+
+_SPARSE = """\
+import cvxpy as cp
+
+
+class DenseMPC(ke.mpc._linear.LinearMPC):
+    def __init__(self, model, horizon=100, *, solver="CLARABEL", solver_options=None,
+                 **problem):
+        super().__init__(model, horizon, **problem)
+        self.solver, self.solver_options = solver, dict(solver_options or {})
+        Np, N, m, p, q = self.horizon, self.N, self.m, self.n_outputs, self.n_con
+        # the sparse problem (2.39): every z_i a variable, the predictor as equalities
+        self._Z = cp.Variable((N, Np + 1))
+        self._U = cp.Variable((m, Np))
+        self._z0 = cp.Parameter(N)
+        self._r = cp.Parameter((p, Np + 1))
+        def root(W):                                        # W = root(W)^T root(W)
+            w, V = np.linalg.eigh(W)
+            return np.sqrt(np.maximum(w, 0.0))[:, None] * V.T
+
+        E = self.Cy @ self._Z - self._r                     # (p, Np+1): y_i - r_i
+        cost = cp.sum_squares(root(self.Q) @ E[:, :Np]) + cp.sum_squares(root(self.QN) @ E[:, Np])
+        cost += cp.sum_squares(root(self.R) @ self._U)
+        cons = [self._Z[:, 0] == self._z0,
+                self._Z[:, 1:] == self.A @ self._Z[:, :-1] + self.B @ self._U]
+        for j in range(m):
+            if np.isfinite(self.u_max[j]):
+                cons.append(self._U[j] <= self.u_max[j])
+            if np.isfinite(self.u_min[j]):
+                cons.append(self._U[j] >= self.u_min[j])
+        Yc = self.Cc @ self._Z[:, 1:]                       # (q, Np): y_c,1 ... y_c,Np
+        self._s = None
+        if self.soft and self.has_output_bounds:
+            self._s = cp.Variable((q, Np), nonneg=True)
+            cost += self.soft_weight * cp.sum_squares(self._s) \\
+                + self.soft_linear * cp.sum(self._s)
+        slack = self._s if self._s is not None else np.zeros((q, Np))
+        for j in range(q):
+            if np.isfinite(self.y_max[j]):
+                cons.append(Yc[j] - slack[j] <= self.y_max[j])
+            if np.isfinite(self.y_min[j]):
+                cons.append(-Yc[j] - slack[j] <= -self.y_min[j])
+        self._problem = cp.Problem(cp.Minimize(cost), cons)
+
+    def _solve(self, z0, ref):
+        self._z0.value = z0
+        self._r.value = ref
+        try:
+            self._problem.solve(solver=self.solver, **self.solver_options)
+        except cp.error.SolverError as exc:
+            return ke.mpc.SolverResult(None, f"solver error: {exc}", False)
+        status = str(self._problem.status)
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._U.value is None:
+            return ke.mpc.SolverResult(None, status, False)
+        s = None if self._s is None else self._s.value
+        return ke.mpc.SolverResult(self._U.value, status, True, slack=s)
+"""
+
+_SEPARATE = """\
+import cvxpy as cp
+
+
+class DenseMPC(ke.mpc._linear.LinearMPC):
+    def __init__(self, model, horizon=100, *, solver="CLARABEL", solver_options=None,
+                 **problem):
+        super().__init__(model, horizon, **problem)
+        self.solver, self.solver_options = solver, dict(solver_options or {})
+        Np, N, m, q = self.horizon, self.N, self.m, self.n_con
+        Abar, Bbar = ke.mpc.condense.prediction_matrices(self.A, self.B, Np)
+        H, G, D = ke.mpc.condense.condensed_cost(Abar, Bbar, self.Cy, self.Q, self.R,
+                                                 self.QN, Np)
+        Ly, My = ke.mpc.condense.output_prediction_matrices(Abar, Bbar, self.Cc, Np)
+        self._U = cp.Variable(m * Np)
+        self._z0 = cp.Parameter(N)
+        self._r = cp.Parameter((Np + 1) * self.n_outputs)
+        cost = cp.quad_form(self._U, cp.psd_wrap(H)) + (G.T @ self._z0 + D @ self._r) @ self._U
+        U = cp.reshape(self._U, (m, Np), order="F")           # column i is u_i
+        Yc = cp.reshape(Ly[q:] @ self._z0 + My[q:] @ self._U, (q, Np), order="F")
+        cons = []
+        for j in range(m):
+            if np.isfinite(self.u_max[j]):
+                cons.append(U[j] <= self.u_max[j])
+            if np.isfinite(self.u_min[j]):
+                cons.append(U[j] >= self.u_min[j])
+        self._s = None
+        if self.soft and self.has_output_bounds:
+            self._s = cp.Variable((q, Np), nonneg=True)
+            cost = cost + self.soft_weight * cp.sum_squares(self._s) \\
+                + self.soft_linear * cp.sum(self._s)
+        for j in range(q):
+            s_j = self._s[j] if self._s is not None else 0.0
+            if np.isfinite(self.y_max[j]):
+                cons.append(Yc[j] <= self.y_max[j] + s_j)
+            if np.isfinite(self.y_min[j]):
+                cons.append(Yc[j] >= self.y_min[j] - s_j)
+        self._problem = cp.Problem(cp.Minimize(cost), cons)
+
+    def _solve(self, z0, ref):
+        self._z0.value = z0
+        self._r.value = ref.T.reshape(-1)
+        try:
+            self._problem.solve(solver=self.solver, **self.solver_options)
+        except cp.error.SolverError as exc:
+            return ke.mpc.SolverResult(None, f"solver error: {exc}", False)
+        status = str(self._problem.status)
+        if status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or self._U.value is None:
+            return ke.mpc.SolverResult(None, status, False)
+        U = self._U.value.reshape(self.horizon, self.m).T
+        s = None if self._s is None else self._s.value
+        return ke.mpc.SolverResult(U, status, True, slack=s)
+"""
+
+RIGHT = {
+    "unit04.prediction_matrices": {
+        "np.linalg.matrix_power and np.block": """\
+def prediction_matrices(A, B, horizon):
+    N, m = B.shape
+    P = [np.linalg.matrix_power(A, i) for i in range(horizon + 1)]
+    Abar = np.vstack(P)
+    zero = np.zeros((N, m))
+    Bbar = np.block([[P[i - 1 - j] @ B if j < i else zero for j in range(horizon)]
+                     for i in range(horizon + 1)])
+    return Abar, Bbar
+""",
+    },
+    "unit04.condensed_cost": {
+        "loops over the blocks instead of np.kron": """\
+def condensed_cost(Abar, Bbar, Cy, Q, R, QN, horizon):
+    p, N = Cy.shape
+    m = Bbar.shape[1] // horizon
+    Ay = np.vstack([Cy @ Abar[i * N:(i + 1) * N] for i in range(horizon + 1)])
+    By = np.vstack([Cy @ Bbar[i * N:(i + 1) * N] for i in range(horizon + 1)])
+    Qbar = np.zeros(((horizon + 1) * p, (horizon + 1) * p))
+    for i in range(horizon + 1):
+        Qbar[i * p:(i + 1) * p, i * p:(i + 1) * p] = QN if i == horizon else Q
+    Rbar = np.zeros((horizon * m, horizon * m))
+    for i in range(horizon):
+        Rbar[i * m:(i + 1) * m, i * m:(i + 1) * m] = R
+    H = Rbar + By.T @ Qbar @ By
+    return (H + H.T) / 2, 2 * Ay.T @ Qbar @ By, -2 * By.T @ Qbar
+""",
+    },
+    "unit04.constraint_matrices": {
+        "the rows written step by step in loops": """\
+def constraint_matrices(Abar, Bbar, Cc, horizon, u_min, u_max, y_min, y_max):
+    N, q = Abar.shape[1], Cc.shape[0]
+    m = Bbar.shape[1] // horizon
+    nu, ny = m * horizon, q * horizon
+    rows = 2 * nu + 2 * ny
+    L, S = np.zeros((rows, nu)), np.zeros((rows, ny))
+    M, c = np.zeros((rows, N)), np.zeros(rows)
+    for i in range(horizon):
+        for j in range(m):
+            k = i * m + j
+            L[k, k], c[k] = 1.0, u_max[j]
+            L[nu + k, k], c[nu + k] = -1.0, -u_min[j]
+    for i in range(1, horizon + 1):
+        Ci_A = Cc @ Abar[i * N:(i + 1) * N]
+        Ci_B = Cc @ Bbar[i * N:(i + 1) * N]
+        for j in range(q):
+            k = (i - 1) * q + j
+            up, lo = 2 * nu + k, 2 * nu + ny + k
+            L[up], M[up], S[up, k], c[up] = Ci_B[j], Ci_A[j], -1.0, y_max[j]
+            L[lo], M[lo], S[lo, k], c[lo] = -Ci_B[j], -Ci_A[j], -1.0, -y_min[j]
+    return L, S, M, c
+""",
+    },
+    "unit04.dense_mpc": {
+        "the sparse QP (2.39): the z_i as variables, the predictor as equalities": _SPARSE,
+        "the bounds as separate CVXPY constraints, no stacked rows": _SEPARATE,
     },
 }

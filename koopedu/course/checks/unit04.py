@@ -41,8 +41,10 @@ def _random_predictor(rng, N, m, rho=0.95):
 
 
 def _rel_err(a, b):
+    """Max |a - b| relative to max(1, max |b|); inf for another shape or a NaN or infinite
+    entry of ``a`` (so that ``max(worst, err)`` cannot drop a NaN)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    if a.shape != b.shape:
+    if a.shape != b.shape or not np.all(np.isfinite(a)):
         return np.inf
     return float(np.max(np.abs(a - b), initial=0.0) / max(1.0, np.max(np.abs(b), initial=0.0)))
 
