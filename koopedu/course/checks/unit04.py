@@ -536,8 +536,12 @@ def dense_mpc(cls, *, verbose: bool = True, seed: int = 0, N: int = 5,
         sl4 = None if mine4.last.slack is None else np.asarray(mine4.last.slack, float)
         e4 = float(np.abs(u4 - want4[0]).max()) if u4.shape == want4[0].shape else np.inf
         e4s = _rel_err(sl4, want4[1]) if sl4 is not None else np.inf
+        y4 = _simulate(A2, B2, x4, want4[0])[0, 1]                 # y^1_1 of that plan
+        binds = (bool(np.isclose(want4[0][1, 0], -0.2, atol=1e-6)),
+                 bool(np.isclose(y4, 0.05, atol=1e-4)))
         case("Np = 1 with unbounded and one-sided bounds", e4 <= PLAN_TOL and e4s <= 1e-4,
-             f"last.u {u4.shape}, the master's {want4[0].ravel().round(4).tolist()}; "
+             f"last.u {u4.shape}, the master's {want4[0].ravel().round(4).tolist()} (u_min "
+             f"of input 2 active: {binds[0]}, y_max of output 1 active: {binds[1]}); "
              f"max |dU| = {e4:.1e}, slacks: max error {e4s:.1e}",
              "keep only the rows whose c is finite (np.isfinite(c)): an infinite bound is "
              "no constraint, and a solver cannot take inf in its data")
