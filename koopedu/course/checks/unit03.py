@@ -1,7 +1,13 @@
 """Checks for unit 03 (cart-pendulum prediction): the polyharmonic kernel of Table 2.1
 with its r = 0 limit, the RBF lift of 3.3.1 (state prepended), the EDMD fit by the normal
-equations (2.37)-(2.38), the per-state RMSE (3.1), the momentum the unforced pendulum
-conserves, and the trigonometric embedding of the angle. See :mod:`koopedu.course.checks._core`.
+equations (2.37)-(2.38), the momentum the unforced pendulum conserves, and the
+trigonometric embedding of the angle.
+
+Each check compares the learner's function on seeded random inputs with the values the
+master's answer gave on them (stored by ``koopedu release``, :mod:`._expected`), and tests
+properties that need no stored value (limits, a scaling law, exact recovery, conservation
+along a simulation, periodicity, inputs left unchanged). See
+:mod:`koopedu.course.checks._core`.
 """
 
 from __future__ import annotations
@@ -11,15 +17,19 @@ import warnings
 
 import numpy as np
 
-from koopedu.data import Snapshots
-from koopedu.lifting import RBF_TABLE, IdentityLift, RBFLift, TrigLift
-from koopedu.regression import SpectralWarning, edmd
 from koopedu.systems import CartPendulum, PendulumParams
 
 from ._core import CheckReport, run_check
+from ._expected import Answer
 
 __all__ = ["rbf_polyharmonic", "rbf_lift", "koopman_fit",
            "conserved_momentum", "trig_features"]
+
+_POLY = Answer("unit03.rbf_polyharmonic")
+_LIFT = Answer("unit03.rbf_lift")
+_FIT = Answer("unit03.koopman_fit")
+_MOMENTUM = Answer("unit03.conserved_momentum")
+_TRIG = Answer("unit03.trig_features")
 
 
 def _call_quiet(fn, *args):
@@ -32,36 +42,71 @@ def _call_quiet(fn, *args):
     return out, runtime
 
 
+def _maxabs(a, b) -> float:
+    """max |a - b| (inf if the shapes differ)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.max(np.abs(a - b), initial=0.0)) if a.shape == b.shape else np.inf
+
+
+def _changed(names, arrays, before) -> list[str]:
+    return [nm for nm, a, b in zip(names, arrays, before, strict=True)
+            if not np.array_equal(a, b)]
+
+
 def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(r2, k) -> phi``, the polyharmonic RBF of Table 2.1,
-    phi = r_s^(k/2) log(sqrt(r_s)) elementwise on squared distances r_s >= 0, with its
-    limit 0 at r_s = 0 (k > 0). k = 2 is the thin-plate spline.
+    phi = r_s^(k/2) log(sqrt(r_s)) elementwise on squared distances r_s >= 0 (an array of
+    any shape, float or integer), with its limit 0 at r_s = 0 (k > 0). k = 2 is the
+    thin-plate spline.
 
-    Compared with ``koopedu.RBF_TABLE["polyharmonic"]`` on random r_s in [0, 9] and
-    k in {2, 3, 4, 5} (relative 1e-10); at r_s = 0 the value must be exactly 0, finite,
-    and computed without numpy RuntimeWarnings.
+    Compared with the master's values on random r_s in [0, 9] and k in {2, 3, 4, 5}
+    (relative 1e-10) and on integer r_s; the scaling law phi(t^2 r_s) = t^k (phi(r_s) +
+    r_s^(k/2) log t) (a property); at r_s = 0 the value must be exactly 0, finite, and
+    computed without numpy RuntimeWarnings; r_s itself unchanged by the call.
     """
     rng = np.random.default_rng(seed)
-    ref = RBF_TABLE["polyharmonic"]
 
     def body(case):
         r2 = rng.uniform(0.0, 9.0, size=(6, 7))
         r2[0, 0] = 1.0   # log 1 = 0
-        out = np.asarray(fn(r2, 3.0), dtype=float)
+        ks = (2.0, 3.0, 4.0, 5.0)
+        wants = [_POLY(r2, k) for k in ks]
+        grid = np.array([[0, 1, 2], [4, 5, 8]])          # integer squared distances
+        want_int = _POLY(grid, 3.0)
+        out = np.asarray(fn(r2.copy(), 3.0), dtype=float)
         case("shape", out.shape == r2.shape, f"r2 of shape {r2.shape} gave {out.shape}",
              "work elementwise: the output has the shape of r2", stop=True)
+        # phi is a product of a power and a log, each to ~1 ulp: 1e-10 relative to max |phi|
         worst = 0.0
-        for k in (2.0, 3.0, 4.0, 5.0):
-            want = ref(r2, 1.0, k)
-            got = np.asarray(fn(r2, k), dtype=float)
-            worst = max(worst, float(np.max(np.abs(got - want)) / np.max(np.abs(want))))
+        for k, want in zip(ks, wants, strict=True):
+            got = np.asarray(fn(r2.copy(), k), dtype=float)
+            worst = max(worst, _maxabs(got, want) / float(np.max(np.abs(want))))
         case("matches Table 2.1 for k = 2, 3, 4, 5", worst <= 1e-10,
              f"max relative error {worst:.2e} <= 1e-10",
              "phi = r2**(k/2) * log(sqrt(r2)); note log(sqrt(r2)) = 0.5 * log(r2), not log(r2)")
-        thin = np.asarray(fn(r2, 2.0), dtype=float)
-        err = float(np.max(np.abs(thin - RBF_TABLE["thin_plate"](r2))))
-        case("k = 2 is the thin plate", err <= 1e-10, f"max error vs thin_plate {err:.2e} <= 1e-10",
-             "use the argument k as the exponent k/2")
+        t, k = 2.0, 3.0
+        base = np.asarray(fn(r2.copy(), k), dtype=float)
+        scaled = np.asarray(fn(t**2 * r2, k), dtype=float)
+        law = t**k * (base + r2 ** (k / 2) * np.log(t))
+        err = _maxabs(scaled, law) / float(np.max(np.abs(law)))
+        case("scaling law phi(t^2 r_s) = t^k (phi(r_s) + r_s^(k/2) log t)", err <= 1e-10,
+             f"t = 2, k = 3: max relative deviation {err:.2e} <= 1e-10",
+             "with r = sqrt(r_s), phi = r^k log r: scaling r by t multiplies r^k by t^k and "
+             "adds log t to log r")
+        before = r2.copy()
+        fn(r2, 3.0)
+        case("your r_s is unchanged", bool(np.array_equal(r2, before)),
+             "r2 unchanged" if np.array_equal(r2, before) else "the call changed r2",
+             "do not replace the zeros of the caller's r2 in place (r2[r2 == 0] = 1): mask "
+             "with np.log's where= and out= arguments, or work on a copy")
+        gi, runtime_i = _call_quiet(fn, grid.copy(), 3.0)
+        gi = np.asarray(gi, dtype=float)
+        erri = _maxabs(gi, want_int) / float(np.max(np.abs(want_int)))
+        case("integer r_s", erri <= 1e-10 and not runtime_i,
+             f"r2 = {grid.tolist()} (int), k = 3: max relative error {erri:.2e}" + (
+                 f"; numpy warned: {runtime_i[0].message}" if runtime_i else ""),
+             "convert r2 to float first (np.asarray(r2, dtype=float)): np.log cannot write "
+             "into an integer out= array, and an integer r2 must give float values")
         z = np.array([0.0, 0.0, 0.25, 4.0])
         out, runtime = _call_quiet(fn, z, 3.0)
         out = np.asarray(out, dtype=float)
@@ -85,32 +130,52 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 def trig_features(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(X, angles) -> F``, the trigonometric embedding of the angles:
     X (n, K), angles a list of row indices, F = [sin(X[angles]); cos(X[angles])] of shape
-    (2 len(angles), K) (all sines first, then all cosines, as ``koopedu.TrigLift``).
+    (2 len(angles), K) (all sines first, then all cosines, in the order of ``angles``;
+    an empty list gives shape (0, K)).
 
-    Compared with ``koopedu.TrigLift(n, angles).features(X)`` (to 1e-14) for the
-    pendulum (angles = [2]) and for two angles; and the features of theta and
-    theta + 2 pi must agree (the embedding removes the 2 pi ambiguity).
+    Compared with the master's features (to 1e-14) for the pendulum (angles = [2]), for
+    two angles and for two angles out of order; the features of theta and theta + 2 pi
+    must agree (a property; the embedding removes the 2 pi ambiguity); no angles give
+    shape (0, K); X unchanged by the call.
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         X = rng.uniform(-8, 8, size=(4, 25))
-        F = np.asarray(fn(X, [2]), dtype=float)
+        want = _TRIG(X, [2])
+        want2 = _TRIG(X, [0, 2])
+        want31 = _TRIG(X, [3, 1])
+        F = np.asarray(fn(X.copy(), [2]), dtype=float)
         case("shape", F.shape == (2, 25), f"X (4, 25), angles [2] gave {F.shape}, expected (2, 25)",
              "one sine row and one cosine row per angle; columns are samples", stop=True)
-        err = float(np.max(np.abs(F - TrigLift(4, [2]).features(X))))
+        # sin and cos of |x| <= 8 are correctly rounded to ~1e-16: 1e-14 allows any libm
+        err = _maxabs(F, want)
         case("pendulum angle (row 2)", err <= 1e-14, f"max error {err:.2e} <= 1e-14",
              "F = [sin(theta); cos(theta)] with theta = X[2] (row 2, the third state)")
-        F2 = np.asarray(fn(X, [0, 2]), dtype=float)
-        ok = F2.shape == (4, 25) and float(np.max(np.abs(F2 - TrigLift(4, [0, 2]).features(X)))) <= 1e-14
-        case("two angles: sines first, then cosines", ok,
-             f"angles [0, 2] gave shape {F2.shape}",
+        F2 = np.asarray(fn(X.copy(), [0, 2]), dtype=float)
+        case("two angles: sines first, then cosines", _maxabs(F2, want2) <= 1e-14,
+             f"angles [0, 2] gave shape {F2.shape}, max error {_maxabs(F2, want2):.2e}",
              "all the sine rows first, then all the cosine rows, in the order of `angles`")
+        F31 = np.asarray(fn(X.copy(), [3, 1]), dtype=float)
+        case("angles out of order: [3, 1]", _maxabs(F31, want31) <= 1e-14,
+             f"angles [3, 1] gave shape {F31.shape}, max error {_maxabs(F31, want31):.2e}",
+             "index the rows with the list itself, X[angles], which keeps its order (a "
+             "boolean mask of the rows sorts them)")
         Xw = X.copy()
         Xw[2] += 2 * np.pi
-        err3 = float(np.max(np.abs(np.asarray(fn(Xw, [2]), dtype=float) - F)))
+        err3 = _maxabs(np.asarray(fn(Xw, [2]), dtype=float), F)
         case("theta and theta + 2 pi look the same", err3 <= 1e-12, f"max difference {err3:.2e}",
              "sin and cos are 2 pi periodic; do not add the raw angle to the features")
+        before = X.copy()
+        fn(X, [0, 2])
+        same = bool(np.array_equal(X, before))
+        case("your X is unchanged", same, "X unchanged" if same else "the call changed X",
+             "compute the features into new arrays (np.sin(X[angles])); do not wrap the "
+             "caller's angles in place (X[a] %= 2 pi)")
+        E = np.asarray(fn(X.copy(), []), dtype=float)
+        case("no angles", E.shape == (0, 25), f"angles [] gave shape {E.shape}, expected (0, 25)",
+             "2 len(angles) rows: none for an empty list (np.vstack of a list of rows fails "
+             "on an empty list; index with the list instead)")
 
     return run_check("trig_features", body, verbose=verbose, blocks="unit03.trig_features")
 
@@ -120,42 +185,62 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
     state prepended: X (n, K), centers (n, N_c), Z = [X; Phi] of shape (n + N_c, K) with
     Phi[j, k] = 1 / (1 + eps^2 ||x_k - c_j||^2) (Table 2.1).
 
-    Compared with ``koopedu.RBFLift(centers, "inverse_quadratic", eps=eps)(X)`` (relative
-    1e-10) for eps = 1 and eps = 2.5 and for n = 4 and n = 2; a centre that is a sample
-    gives 1; and the data-sized call (4 states, ``n_big`` samples, 100 centres) runs in
-    under 2 s (loops over samples do not).
+    Compared with the master's lift (to 1e-10; Phi is in (0, 1]) for eps = 1 and eps = 2.5
+    and for n = 4 and n = 2 with 3 centres, and for one sample and one centre; a centre
+    that is a sample gives 1; X and centers unchanged by the call; and the data-sized call
+    (4 states, ``n_big`` samples, 100 centres) runs in under 2 s (loops over samples do
+    not), its first columns compared with the master's (the columns are independent, so
+    those of a small call stand for the big one).
     """
     rng = np.random.default_rng(seed)
-
-    def ref(X, C, eps):
-        return RBFLift(C, "inverse_quadratic", eps=eps)(X)
 
     def body(case):
         X = rng.normal(size=(4, 30))
         C = rng.normal(size=(4, 7))
-        Z = np.asarray(fn(X, C, 1.0), dtype=float)
+        X2, C2 = rng.normal(size=(2, 9)), rng.normal(size=(2, 3))
+        C2[:, 1] = X2[:, 4]
+        x1, c1 = rng.normal(size=(3, 1)), rng.normal(size=(3, 1))
+        wants = {eps: _LIFT(X, C, eps) for eps in (1.0, 2.5)}
+        want2 = _LIFT(X2, C2, 0.7)
+        want1 = _LIFT(x1, c1, 1.5)
+        Z = np.asarray(fn(X.copy(), C.copy(), 1.0), dtype=float)
         case("shape", Z.shape == (11, 30),
              f"X (4, 30), centers (4, 7) gave {Z.shape}, expected (11, 30)",
              "the state first (n rows), then one row per centre; columns are samples", stop=True)
         case("the state is prepended", bool(np.array_equal(Z[:4], X)),
              "Z[:4] == X" if np.array_equal(Z[:4], X) else "Z[:4] is not X",
              "stack X on top of the RBF features so that C = [I 0] recovers x (Remark 2.1)")
+        # Phi in (0, 1] from distances of O(1) data: the expansion ||x||^2 - 2 x.c + ||c||^2
+        # and the direct difference agree to ~1e-15, so 1e-10 absolute separates mistakes
         worst = 0.0
-        for eps in (1.0, 2.5):
-            got = np.asarray(fn(X, C, eps), dtype=float)
-            worst = max(worst, float(np.max(np.abs(got - ref(X, C, eps)))))
+        for eps, want in wants.items():
+            got = np.asarray(fn(X.copy(), C.copy(), eps), dtype=float)
+            worst = max(worst, _maxabs(got, want))
         case("matches Table 2.1 for eps = 1 and 2.5", worst <= 1e-10, f"max error {worst:.2e}",
              "phi = 1 / (1 + eps**2 * r_s) with r_s the *squared* distance ||x - c||^2")
-        X2, C2 = rng.normal(size=(2, 9)), rng.normal(size=(2, 3))
-        C2[:, 1] = X2[:, 4]
-        got2 = np.asarray(fn(X2, C2, 0.7), dtype=float)
-        ok = got2.shape == (5, 9) and np.allclose(got2, ref(X2, C2, 0.7), rtol=1e-10, atol=0)
+        got2 = np.asarray(fn(X2.copy(), C2.copy(), 0.7), dtype=float)
+        ok = _maxabs(got2, want2) <= 1e-10
         case("other sizes (2 states, 3 centres)", ok, f"gave shape {got2.shape}",
              "do not hard-code 4 states or 100 centres; centers has shape (n, N_c)")
         case("a centre that is a sample gives 1", ok and abs(got2[2 + 1, 4] - 1.0) < 1e-12,
              f"phi(c, c) = {got2[3, 4] if got2.shape == (5, 9) else float('nan'):.4g}",
              "the distance of a centre to itself is 0")
+        got1 = np.asarray(fn(x1.copy(), c1.copy(), 1.5), dtype=float)
+        case("one sample, one centre", _maxabs(got1, want1) <= 1e-10,
+             f"X (3, 1), centers (3, 1) gave shape {got1.shape}, expected (4, 1)",
+             "keep both axes: sum the squared differences over the states (axis 0) only, "
+             "no np.squeeze or .ravel()")
+        before = (X.copy(), C.copy())
+        fn(X, C, 2.5)
+        changed = _changed(("X", "centers"), (X, C), before)
+        case("your inputs are unchanged", not changed,
+             "X and centers unchanged" if not changed else "the call changed "
+             + " and ".join(changed),
+             "compute the distances into new arrays; do not scale or shift the caller's "
+             "X or centers in place (centers *= eps, X -= ...)")
         Xs, Cb = rng.normal(size=(4, n_big // 10)), rng.normal(size=(4, 100))
+        Xb = rng.normal(size=(4, n_big))
+        wantb = _LIFT(Xb[:, :5], Cb, 1.0)
         t0 = time.perf_counter()
         fn(Xs, Cb, 1.0)
         took = (time.perf_counter() - t0) * 10
@@ -164,12 +249,13 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
              "compute all squared distances at once with numpy broadcasting (new axes that "
              "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
              "loop over samples", stop=True)
-        Xb = rng.normal(size=(4, n_big))
         t0 = time.perf_counter()
         Zb = np.asarray(fn(Xb, Cb, 1.0), dtype=float)
         took = time.perf_counter() - t0
         okb = Zb.shape == (104, n_big) and took < 2.0
-        case(f"vectorized ({n_big} samples, 100 centres)", okb, f"{took:.2f} s (< 2 s)",
+        errb = _maxabs(Zb[:, :5], wantb) if Zb.shape == (104, n_big) else np.inf
+        case(f"vectorized ({n_big} samples, 100 centres)", okb and errb <= 1e-10,
+             f"{took:.2f} s (< 2 s); first 5 columns: max error {errb:.2e}",
              "compute all squared distances at once with numpy broadcasting (new axes that "
              "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
              "loop over samples")
@@ -177,22 +263,23 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
     return run_check("rbf_lift", body, verbose=verbose, blocks="unit03.rbf_lift")
 
 
+def _two(out):
+    if not (isinstance(out, tuple) and len(out) == 2):
+        return None
+    return tuple(np.asarray(a, dtype=float) for a in out)
+
+
 def koopman_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(Zx, Zy, U, ridge) -> (A, B)``, EDMD with control by the normal equations
     (2.37)-(2.38) with a ridge: W = [Zx; U], G = W W^T / K + ridge I, V = Zy W^T / K,
     [A B] G = V. Zx, Zy (N, K) lifted snapshots, U (m, K); A (N, N), B (N, m).
 
-    Exact recovery of a linear system (ridge 0, 1e-10); agreement with
-    ``koopedu.edmd(Snapshots(Zx, Zy, U), IdentityLift(N), ridge)`` at ridge 1e-2 for two
-    sample counts (the ridge acts on the *normalized* Gram matrix), with two inputs.
+    Exact recovery of a linear system (ridge 0, 1e-10; a property); the master's A and B
+    at ridge 1e-2 for two sample counts (the ridge acts on the *normalized* Gram matrix),
+    with two inputs, and at ridge 0.5 (every row of G, the inputs' too); no inputs
+    (m = 0, B of shape (N, 0)); Zx, Zy and U unchanged by the call.
     """
     rng = np.random.default_rng(seed)
-
-    def ref(Zx, Zy, U, ridge):
-        with warnings.catch_warnings():              # the spectrum is not what is checked
-            warnings.simplefilter("ignore", SpectralWarning)
-            m = edmd(Snapshots(Zx, Zy, U), IdentityLift(Zx.shape[0]), ridge)
-        return m.A, m.B
 
     def body(case):
         N, m, K = 5, 2, 200
@@ -200,64 +287,109 @@ def koopman_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         B0 = rng.normal(size=(N, m))
         Zx, U = rng.normal(size=(N, K)), rng.normal(size=(m, K))
         Zy = A0 @ Zx + B0 @ U
-        out = fn(Zx, Zy, U, 0.0)
-        ok = isinstance(out, tuple) and len(out) == 2
-        case("returns (A, B)", ok, f"returned {type(out).__name__}",
-             "return a tuple A, B", stop=True)
-        A, B = (np.asarray(a, dtype=float) for a in out)
-        case("shapes", A.shape == (N, N) and B.shape == (N, m),
-             f"A {A.shape}, B {B.shape}; expected ({N}, {N}), ({N}, {m})",
-             "[A B] has N rows and N + m columns: A is its first N columns", stop=True)
-        err = max(float(np.max(np.abs(A - A0))), float(np.max(np.abs(B - B0))))
-        case("recovers a linear system exactly (ridge 0)", err <= 1e-10, f"max error {err:.2e}",
-             "solve [A B] G = V, i.e. G^T [A B]^T = V^T (G is symmetric): the unknown "
-             "multiplies G from the left, not the right")
-        worst = 0.0
+        noisy = []
         for K2 in (60, 400):
             Zx2, U2 = rng.normal(size=(N, K2)), rng.normal(size=(m, K2))
             Zy2 = A0 @ Zx2 + B0 @ U2 + 0.1 * rng.normal(size=(N, K2))
-            A2, B2 = (np.asarray(a, dtype=float) for a in fn(Zx2, Zy2, U2, 1e-2))
-            Ar, Br = ref(Zx2, Zy2, U2, 1e-2)
-            worst = max(worst, float(np.max(np.abs(A2 - Ar))), float(np.max(np.abs(B2 - Br))))
+            noisy.append((Zx2, Zy2, U2, _FIT(Zx2, Zy2, U2, 1e-2)))
+        Zx0 = rng.normal(size=(N, 80))
+        Zy0 = A0 @ Zx0 + 0.1 * rng.normal(size=(N, 80))
+        U0 = np.zeros((0, 80))
+        want0 = _FIT(Zx0, Zy0, U0, 1e-3)
+        want_big = _FIT(Zx2, Zy2, U2, 0.5)
+        out = _two(fn(Zx.copy(), Zy.copy(), U.copy(), 0.0))
+        case("returns (A, B)", out is not None, "expected a tuple of two arrays",
+             "return a tuple A, B", stop=True)
+        A, B = out
+        case("shapes", A.shape == (N, N) and B.shape == (N, m),
+             f"A {A.shape}, B {B.shape}; expected ({N}, {N}), ({N}, {m})",
+             "[A B] has N rows and N + m columns: A is its first N columns", stop=True)
+        # W W^T / K of 200 standard normal samples: cond ~ 3, so exact data gives ~1e-15
+        err = max(_maxabs(A, A0), _maxabs(B, B0))
+        case("recovers a linear system exactly (ridge 0)", err <= 1e-10, f"max error {err:.2e}",
+             "solve [A B] G = V, i.e. G^T [A B]^T = V^T (G is symmetric): the unknown "
+             "multiplies G from the left, not the right")
+        # ridge 1e-2 on a Gram matrix of condition ~ 10 (K = 60) or ~ 2: ~1e-15 rounding
+        worst = 0.0
+        for Zx2, Zy2, U2, (Ar, Br) in noisy:
+            got = _two(fn(Zx2.copy(), Zy2.copy(), U2.copy(), 1e-2))
+            worst = max(worst, _maxabs(got[0], Ar), _maxabs(got[1], Br)) if got else np.inf
         case("ridge 1e-2 on G = W W^T / K, for K = 60 and 400", worst <= 1e-9,
-             f"max difference from the reference {worst:.2e}",
+             f"max difference from the expected A, B {worst:.2e}",
              "add ridge * I to the Gram matrix after dividing W W^T by K (2.38); "
              "V = Zy W^T / K")
+        got = _two(fn(Zx2.copy(), Zy2.copy(), U2.copy(), 0.5))
+        errb = max(_maxabs(got[0], want_big[0]), _maxabs(got[1], want_big[1])) if got else np.inf
+        case("ridge 0.5 on every row of G (states and inputs)", errb <= 1e-9,
+             f"K = 400, ridge = 0.5: max difference {errb:.2e}",
+             "the identity in G = W W^T / K + ridge I has size N + m: the inputs' rows "
+             "are regularized too")
+        got = _two(fn(Zx0.copy(), Zy0.copy(), U0.copy(), 1e-3))
+        shapes = tuple(a.shape for a in got) if got else "not (A, B)"
+        err0 = max(_maxabs(got[0], want0[0]), _maxabs(got[1], want0[1])) if got else np.inf
+        case("no inputs (m = 0)", err0 <= 1e-9,
+             f"U of shape (0, 80): shapes {shapes}, expected ({N}, {N}), ({N}, 0); "
+             f"max difference {err0:.2e}",
+             "take the sizes from the arrays: B = M[:, N:] has zero columns when m = 0 "
+             "(M[:, -m:] is all of M when m = 0)")
+        before = [a.copy() for a in (Zx, Zy, U)]
+        fn(Zx, Zy, U, 1e-2)
+        changed = _changed(("Zx", "Zy", "U"), (Zx, Zy, U), before)
+        case("your inputs are unchanged", not changed,
+             "Zx, Zy and U unchanged" if not changed else "the call changed "
+             + ", ".join(changed),
+             "build W = np.vstack([Zx, U]) and divide the products by K; do not scale the "
+             "caller's arrays in place (Zx /= np.sqrt(K))")
 
     return run_check("koopman_fit", body, verbose=verbose, blocks="unit03.koopman_fit")
 
 
 def conserved_momentum(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(X, params) -> p``, the quantity the unforced cart-pendulum conserves,
-    p = mu x + (M+m) x_dot + m l cos(theta) theta_dot, for X (4, T) -> (T,).
+    p = mu x + (M+m) x_dot + m l cos(theta) theta_dot, for X (4, T) -> (T,) float.
 
-    Compared with ``CartPendulum(params).conserved_momentum`` at random states (relative
-    1e-12) for the physical and for other parameters; and constant to 1e-6 (relative to
-    its size) along a 5-s RK4 simulation with u = 0 and friction, where x drifts.
+    Compared with the master's p at random states (relative 1e-12) for the physical and
+    for other parameters, and for one state (T = 1, shape (1,)); constant to 1e-6
+    (relative to its size) along a 5-s RK4 simulation with u = 0 and friction, where x
+    drifts (a property); X unchanged by the call.
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         params = PendulumParams()
+        other = PendulumParams(M=2.0, m=0.5, l=0.8, mu=1.5)
         X = rng.uniform([-1, -2, 0, -5], [1, 2, 2 * np.pi, 5], size=(6, 4)).T
-        p = np.asarray(fn(X, params), dtype=float)
+        X3 = rng.normal(size=(4, 5))
+        X1 = rng.normal(size=(4, 1))
+        want = _MOMENTUM(X, params)
+        want3 = _MOMENTUM(X3, other)
+        want1 = _MOMENTUM(X1, other)
+        p = np.asarray(fn(X.copy(), params), dtype=float)
         case("shape", p.shape == (6,), f"X (4, 6) gave {p.shape}, expected (6,)",
              "one value per column (state) of X", stop=True)
-        want = CartPendulum(params).conserved_momentum(X)
-        err = float(np.max(np.abs(p - want)) / np.max(np.abs(want)))
+        # three products of O(1) numbers: rounding ~1e-16 relative, 1e-12 is loose
+        err = _maxabs(p, want) / float(np.max(np.abs(want)))
         case("matches mu x + (M+m) x_dot + m l cos(theta) theta_dot", err <= 1e-12,
              f"max relative error {err:.2e}",
              "the momentum of cart and bob is (M+m) x_dot + m l cos(theta) theta_dot; "
              "friction removes mu x_dot per second, which the mu x term puts back")
-        other = PendulumParams(M=2.0, m=0.5, l=0.8, mu=1.5)
-        X3 = rng.normal(size=(4, 5))
-        err3 = float(np.max(np.abs(np.asarray(fn(X3, other), dtype=float)
-                                   - CartPendulum(other).conserved_momentum(X3))))
+        err3 = _maxabs(np.asarray(fn(X3.copy(), other), dtype=float), want3)
         case("other parameters", err3 <= 1e-12, f"max error {err3:.2e}",
              "read M, m, l and mu from `params`; do not hard-code the numbers")
+        p1 = np.asarray(fn(X1.copy(), other), dtype=float)
+        case("one state (T = 1)", _maxabs(p1, want1) <= 1e-12,
+             f"X (4, 1) gave shape {p1.shape}, expected (1,)",
+             "keep the time axis: index the rows (X[1], X[2]) and do not squeeze or "
+             "convert to float")
+        before = X.copy()
+        fn(X, params)
+        same = bool(np.array_equal(X, before))
+        case("your X is unchanged", same, "X unchanged" if same else "the call changed X",
+             "x, x_dot, theta, theta_dot = X gives views of X's rows: compute products "
+             "into new arrays (no theta_dot *= ..., no +=)")
         x0 = np.array([0.0, 0.8, np.pi - 1.0, 1.5])
         traj = CartPendulum(params).simulate(x0, np.zeros((1, 500)), 0.01)
-        q = np.asarray(fn(traj, params), dtype=float)
+        q = np.asarray(fn(traj.copy(), params), dtype=float)
         drift = float(np.ptp(q) / np.max(np.abs(q)))
         case("conserved along a free swing with friction (u = 0, 5 s)", drift <= 1e-6,
              f"relative change {drift:.2e} while x moves {np.ptp(traj[0]):.2f} m",
