@@ -56,6 +56,26 @@ WRONG = {
         "A and B swapped blocks": _fit("A, B = M[:, :N], M[:, N:]",
                                        "m = U.shape[0]\n    B, A = M[:, :m], M[:, m:]"),
         "X and Y swapped": _fit("X_lift, Y_lift = lift(X), lift(Y)", "X_lift, Y_lift = lift(Y), lift(X)"),
+        # a ridge of the wrong form, invisible at ridge 0 and at a tiny ridge
+        "ridge on the lifted states' rows only (not on the inputs')":
+            _fit("G = W @ W.T / K + ridge * np.eye(W.shape[0])",
+                 "G = W @ W.T / K + ridge * np.diag([1.0] * N + [0.0] * U.shape[0])"),
+        "Gram matrix divided by K - 1 (a sample covariance)":
+            _fit("G = W @ W.T / K + ridge * np.eye(W.shape[0])\n    V = Y_lift @ W.T / K",
+                 "G = W @ W.T / (K - 1) + ridge * np.eye(W.shape[0])\n    V = Y_lift @ W.T / (K - 1)"),
+        # the edge m = 0: M[:, -0:] is all of M
+        "B = M[:, -m:] (all of M when there are no inputs)":
+            _fit("A, B = M[:, :N], M[:, N:]", "A, B = M[:, :N], M[:, -U.shape[0]:]"),
+        # the caller's input overwritten (the values are right)
+        "U scaled in place by 1/sqrt(K) (the fit is right, the caller's U is not)":
+            _fit("W = np.vstack([X_lift, U])\n    G = W @ W.T / K + ridge * np.eye(W.shape[0])\n"
+                 "    V = Y_lift @ W.T / K",
+                 "U /= np.sqrt(K)\n    X_lift, Y_lift = X_lift / np.sqrt(K), Y_lift / np.sqrt(K)\n"
+                 "    W = np.vstack([X_lift, U])\n    G = W @ W.T + ridge * np.eye(W.shape[0])\n"
+                 "    V = Y_lift @ W.T\n    X_lift = X_lift * np.sqrt(K)"),
+        # a wrong shape invisible with one input
+        "only the first input's column of B (right for m = 1)":
+            _fit("A, B = M[:, :N], M[:, N:]", "A, B = M[:, :N], M[:, N:N + 1]"),
         "wrapper of the library's reference": '''
 def edmd_fit(X, U, Y, lift, ridge=0.0):
     model = ke.edmd(ke.Snapshots(X, Y, U), lift, ridge=ridge)
@@ -81,6 +101,10 @@ def free_run(A, B, C, lift, x0, U):
             "z = A @ z + B @ U[:, k]", "z = A @ z + B[:, 0] * U[0, k]"),
         "the lifted state updated in place (overwrites x0 when lift returns it)": _run(
             "z = A @ z + B @ U[:, k]", "z[:] = A @ z + B @ U[:, k]"),
+        # the specified dtype: X_hat is float whatever x0 is
+        "X_hat allocated like x0 (an integer x0 truncates the run)": _run(
+            "X_hat = np.empty((C.shape[0], T + 1))",
+            "X_hat = np.empty((C.shape[0], T + 1), dtype=np.asarray(x0).dtype)"),
         "wrapper of the library's reference": '''
 def free_run(A, B, C, lift, x0, U):
     return ke.KoopmanPredictor(A, B, C, lift).simulate(x0, U)
@@ -109,9 +133,82 @@ def rrmse(pred, true):
 def rrmse(pred, true):
     return 100.0 * np.sqrt(np.sum((pred - true) ** 2, axis=1)) / np.sqrt(np.sum(true ** 2))
 ''',
+        # a wrong norm invisible with a single state (one row)
+        "matrix 2-norm (the largest singular value: right for one state only)": '''
+def rrmse(pred, true):
+    return 100.0 * np.linalg.norm(pred - true, 2) / np.linalg.norm(true, 2)
+''',
         "wrapper of the library's reference": '''
 def rrmse(pred, true):
     return ke.rrmse(pred, true)
+''',
+    },
+}
+
+
+RIGHT = {
+    "unit02.edmd_fit": {
+        "lstsq on the ridge-augmented data (no Gram matrix)": '''
+def edmd_fit(X, U, Y, lift, ridge=0.0):
+    X_lift, Y_lift = lift(X), lift(Y)
+    N, K = X_lift.shape
+    W = np.vstack([X_lift, U])
+    # min ||Y_lift - M W||^2 / K + ridge ||M||^2 is [A B] G = V with G = W W^T / K + ridge I
+    W_aug = np.hstack([W, np.sqrt(ridge * K) * np.eye(W.shape[0])])
+    Y_aug = np.hstack([Y_lift, np.zeros((N, W.shape[0]))])
+    M = np.linalg.lstsq(W_aug.T, Y_aug.T, rcond=None)[0].T
+    C = lift.state_matrix()
+    if C is None:
+        C = X @ np.linalg.pinv(X_lift)
+    return M[:, :N], M[:, N:], C
+''',
+        "pinv of G, and C by the pseudoinverse": '''
+def edmd_fit(X, U, Y, lift, ridge=0.0):
+    X_lift, Y_lift = lift(X), lift(Y)
+    N, K = X_lift.shape
+    W = np.vstack([X_lift, U])
+    G = W @ W.T / K + ridge * np.eye(W.shape[0])
+    M = (Y_lift @ W.T / K) @ np.linalg.pinv(G, hermitian=True)
+    C = lift.state_matrix()
+    if C is None:
+        C = X @ np.linalg.pinv(X_lift)
+    return M[:, :N], M[:, N:], C
+''',
+        "Cholesky factorization (scipy.linalg.cho_solve)": '''
+def edmd_fit(X, U, Y, lift, ridge=0.0):
+    import scipy.linalg as sla
+    X_lift, Y_lift = lift(X), lift(Y)
+    N, K = X_lift.shape
+    W = np.vstack([X_lift, U])
+    G = W @ W.T / K + ridge * np.eye(W.shape[0])
+    M = sla.cho_solve(sla.cho_factor(G), (Y_lift @ W.T / K).T).T
+    C = lift.state_matrix()
+    if C is None:
+        C = np.linalg.lstsq(X_lift.T, X.T, rcond=None)[0].T
+    return M[:, :N], M[:, N:], C
+''',
+    },
+    "unit02.free_run": {
+        "lifted states collected, read out with C once": '''
+def free_run(A, B, C, lift, x0, U):
+    zs = [np.asarray(lift(x0), dtype=float)]
+    for k in range(U.shape[1]):
+        zs.append(A @ zs[-1] + B @ U[:, k])
+    return C @ np.column_stack(zs)
+''',
+    },
+    "unit02.rrmse": {
+        "Frobenius norms (np.linalg.norm)": '''
+def rrmse(pred, true):
+    return float(100.0 * np.linalg.norm(pred - true) / np.linalg.norm(true))
+''',
+        "a loop over the states": '''
+def rrmse(pred, true):
+    err = tot = 0.0
+    for p, t in zip(pred, true):
+        err += np.sum((p - t) ** 2)
+        tot += np.sum(t ** 2)
+    return 100.0 * np.sqrt(err / tot)
 ''',
     },
 }

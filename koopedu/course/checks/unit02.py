@@ -41,10 +41,13 @@ def _three(out):
 
 
 def _relerr(a, b) -> float:
+    """max |a - b| / max |b| (inf if the shapes differ or an entry is NaN, so that max() of
+    several errors cannot drop it)."""
     if a.shape != b.shape:
         return np.inf
-    return float(np.max(np.abs(a - b), initial=0.0) / max(float(np.max(np.abs(b), initial=0.0)),
-                                                           1e-300))
+    err = float(np.max(np.abs(a - b), initial=0.0) / max(float(np.max(np.abs(b), initial=0.0)),
+                                                          1e-300))
+    return err if not np.isnan(err) else np.inf
 
 
 def _fit_err(out, want, blocks=3) -> float:
@@ -80,7 +83,7 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         At = rng.normal(size=(n, n)) / np.sqrt(n)
         Bt = rng.normal(size=(n, m))
         X, U = rng.normal(size=(n, K)), rng.normal(size=(m, K))
-        out = _three(fn(X, U, At @ X + Bt @ U, IdentityLift(n)))
+        out = _three(fn(X.copy(), U.copy(), At @ X + Bt @ U, IdentityLift(n)))
         case("returns (A, B, C)", out is not None, "expected a tuple of three arrays",
              "return A, B, C", stop=True)
         A, B, C = out
@@ -96,8 +99,8 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "lifted states on top of the inputs, and [A B] multiplies G from the left")
         N, Kn = 6, 400
         Z, Un, Zp = rng.normal(size=(N, Kn)), rng.normal(size=(m, Kn)), rng.normal(size=(N, Kn))
-        out = _three(fn(Z, Un, Zp, IdentityLift(N)))
         M = Zp @ np.linalg.pinv(np.vstack([Z, Un]))
+        out = _three(fn(Z.copy(), Un.copy(), Zp.copy(), IdentityLift(N)))
         err = _relerr(np.hstack(out[:2]), M) if out and out[0].shape == (N, N) else np.inf
         case("agrees with the pseudoinverse (2.35)", err <= 1e-8,
              f"random data (N = {N}, m = {m}, K = {Kn}): max relative error {err:.2e} <= 1e-8",
@@ -126,7 +129,8 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "the call changed " + ", ".join(changed),
              "compute new arrays (W = np.vstack(...), G = W @ W.T / K) instead of scaling or "
              "shifting the caller's X, U or Y in place (/=, -=, out=)")
-        outr = _three(fn(*before, lift, ridge=0.1))
+        Xp, Up, Yp = before                        # the data as drawn, for the cases below
+        outr = _three(fn(Xp.copy(), Up.copy(), Yp.copy(), lift, ridge=0.1))
         # ridge 0.1 bounds cond(G + 0.1 I) by ~ 20: 1e-10 is far above rounding
         err = _fit_err(outr, want_r, 2)
         case("ridge 0.1 on every row of G (states and inputs)", err <= 1e-10,
@@ -137,7 +141,7 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         rbf = RBFLift(centers, kind="gauss", include_state=False)
         want = _FIT.value("8 gauss rbf, no state", lambda fit: fit(
             Xp, Up, Yp, RBFLift(centers, kind="gauss", include_state=False)), Xp, Up, Yp, centers)
-        out = _three(fn(Xp, Up, Yp, rbf))
+        out = _three(fn(Xp.copy(), Up.copy(), Yp.copy(), rbf))
         errC = _relerr(out[2], want[2]) if out else np.inf
         err = _fit_err(out, want)
         # 8 Gaussians of width 1 on [-1, 1]^2 overlap (cond(G) ~ 1e6): 1e-7 relative
@@ -153,7 +157,7 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
             Xs, Up, Ys, PolynomialLift(2, degree=8), ridge=ridge), Xs, Up, Ys, ridge)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            out = _three(fn(Xs, Up, Ys, deg8, ridge=ridge))
+            out = _three(fn(Xs.copy(), Up.copy(), Ys.copy(), deg8, ridge=ridge))
         # cond(G + 1e-6 I) ~ 1e6: a correct solver loses up to ~1e-10; 1e-6 tolerates any
         # factorization (solve, Cholesky, lstsq) but not a ridge off by a factor K or 2
         err = _fit_err(out, want, 2)
@@ -167,7 +171,7 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         U0 = np.zeros((0, 120))
         want = _FIT.value("no inputs", lambda fit: fit(X0, np.zeros((0, 120)), Y0,
                                                        PolynomialLift(2, degree=2)), X0, Y0)
-        out = _three(fn(X0, U0, Y0, PolynomialLift(2, degree=2)))
+        out = _three(fn(X0.copy(), U0.copy(), Y0.copy(), PolynomialLift(2, degree=2)))
         N2 = want[0].shape[0]
         shapes = (tuple(a.shape for a in out) if out else "not (A, B, C)")
         err = _fit_err(out, want)

@@ -43,9 +43,13 @@ def _call_quiet(fn, *args):
 
 
 def _maxabs(a, b) -> float:
-    """max |a - b| (inf if the shapes differ)."""
+    """max |a - b| (inf if the shapes differ or an entry is NaN, so that max() of several
+    errors cannot drop it)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return float(np.max(np.abs(a - b), initial=0.0)) if a.shape == b.shape else np.inf
+    if a.shape != b.shape:
+        return np.inf
+    err = float(np.max(np.abs(a - b), initial=0.0))
+    return err if not np.isnan(err) else np.inf
 
 
 def _changed(names, arrays, before) -> list[str]:
@@ -69,6 +73,7 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     def body(case):
         r2 = rng.uniform(0.0, 9.0, size=(6, 7))
         r2[0, 0] = 1.0   # log 1 = 0
+        r2[1, 2] = r2[4, 5] = 0.0   # the limit 0, also for the caller's array
         ks = (2.0, 3.0, 4.0, 5.0)
         wants = [_POLY(r2, k) for k in ks]
         grid = np.array([[0, 1, 2], [4, 5, 8]])          # integer squared distances
@@ -186,7 +191,7 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
     Phi[j, k] = 1 / (1 + eps^2 ||x_k - c_j||^2) (Table 2.1).
 
     Compared with the master's lift (to 1e-10; Phi is in (0, 1]) for eps = 1 and eps = 2.5
-    and for n = 4 and n = 2 with 3 centres, and for one sample and one centre; a centre
+    and for n = 4 and n = 2 with 3 centres, and for one sample (K = 1); a centre
     that is a sample gives 1; X and centers unchanged by the call; and the data-sized call
     (4 states, ``n_big`` samples, 100 centres) runs in under 2 s (loops over samples do
     not), its first columns compared with the master's (the columns are independent, so
@@ -199,7 +204,7 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
         C = rng.normal(size=(4, 7))
         X2, C2 = rng.normal(size=(2, 9)), rng.normal(size=(2, 3))
         C2[:, 1] = X2[:, 4]
-        x1, c1 = rng.normal(size=(3, 1)), rng.normal(size=(3, 1))
+        x1, c1 = rng.normal(size=(3, 1)), rng.normal(size=(3, 4))
         wants = {eps: _LIFT(X, C, eps) for eps in (1.0, 2.5)}
         want2 = _LIFT(X2, C2, 0.7)
         want1 = _LIFT(x1, c1, 1.5)
@@ -226,8 +231,8 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
              f"phi(c, c) = {got2[3, 4] if got2.shape == (5, 9) else float('nan'):.4g}",
              "the distance of a centre to itself is 0")
         got1 = np.asarray(fn(x1.copy(), c1.copy(), 1.5), dtype=float)
-        case("one sample, one centre", _maxabs(got1, want1) <= 1e-10,
-             f"X (3, 1), centers (3, 1) gave shape {got1.shape}, expected (4, 1)",
+        case("one sample (K = 1), 4 centres", _maxabs(got1, want1) <= 1e-10,
+             f"X (3, 1), centers (3, 4) gave shape {got1.shape}, expected (7, 1)",
              "keep both axes: sum the squared differences over the states (axis 0) only, "
              "no np.squeeze or .ravel()")
         before = (X.copy(), C.copy())
