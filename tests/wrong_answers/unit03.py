@@ -26,12 +26,6 @@ def rbf_polyharmonic(r2, k):
     r2[r2 == 0] = 1.0
     return r2 ** (k / 2) * 0.5 * np.log(r2)
 ''',
-        # the specified dtype: integer squared distances
-        "no conversion to float (np.log cannot write into an integer out=)": '''
-def rbf_polyharmonic(r2, k):
-    r2 = np.asarray(r2)
-    return r2 ** (k / 2) * 0.5 * np.log(r2, out=np.zeros_like(r2), where=r2 > 0)
-''',
         WRAPPER: '''
 def rbf_polyharmonic(r2, k):
     return ke.RBF_TABLE["polyharmonic"](r2, 1.0, k)

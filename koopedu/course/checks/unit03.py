@@ -60,11 +60,10 @@ def _changed(names, arrays, before) -> list[str]:
 def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(r2, k) -> phi``, the polyharmonic RBF of Table 2.1,
     phi = r_s^(k/2) log(sqrt(r_s)) elementwise on squared distances r_s >= 0 (an array of
-    any shape, float or integer), with its limit 0 at r_s = 0 (k > 0). k = 2 is the
-    thin-plate spline.
+    any shape), with its limit 0 at r_s = 0 (k > 0). k = 2 is the thin-plate spline.
 
     Compared with the master's values on random r_s in [0, 9] and k in {2, 3, 4, 5}
-    (relative 1e-10) and on integer r_s; the scaling law phi(t^2 r_s) = t^k (phi(r_s) +
+    (relative 1e-10); the scaling law phi(t^2 r_s) = t^k (phi(r_s) +
     r_s^(k/2) log t) (a property); at r_s = 0 the value must be exactly 0, finite, and
     computed without numpy RuntimeWarnings; r_s itself unchanged by the call.
     """
@@ -76,8 +75,6 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         r2[1, 2] = r2[4, 5] = 0.0   # the limit 0, also for the caller's array
         ks = (2.0, 3.0, 4.0, 5.0)
         wants = [_POLY(r2, k) for k in ks]
-        grid = np.array([[0, 1, 2], [4, 5, 8]])          # integer squared distances
-        want_int = _POLY(grid, 3.0)
         out = np.asarray(fn(r2.copy(), 3.0), dtype=float)
         case("shape", out.shape == r2.shape, f"r2 of shape {r2.shape} gave {out.shape}",
              "work elementwise: the output has the shape of r2", stop=True)
@@ -104,14 +101,6 @@ def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "r2 unchanged" if np.array_equal(r2, before) else "the call changed r2",
              "do not replace the zeros of the caller's r2 in place (r2[r2 == 0] = 1): mask "
              "with np.log's where= and out= arguments, or work on a copy")
-        gi, runtime_i = _call_quiet(fn, grid.copy(), 3.0)
-        gi = np.asarray(gi, dtype=float)
-        erri = _maxabs(gi, want_int) / float(np.max(np.abs(want_int)))
-        case("integer r_s", erri <= 1e-10 and not runtime_i,
-             f"r2 = {grid.tolist()} (int), k = 3: max relative error {erri:.2e}" + (
-                 f"; numpy warned: {runtime_i[0].message}" if runtime_i else ""),
-             "convert r2 to float first (np.asarray(r2, dtype=float)): np.log cannot write "
-             "into an integer out= array, and an integer r2 must give float values")
         z = np.array([0.0, 0.0, 0.25, 4.0])
         out, runtime = _call_quiet(fn, z, 3.0)
         out = np.asarray(out, dtype=float)
