@@ -200,3 +200,27 @@ def test_a_process_that_ignores_the_interrupt_is_stopped_and_says_so(tmp_path, m
     assert got["check_double"] == (0.0, 1.0, "timed out after 2 s"), report.text()
     assert got["check_triple"][2].startswith("not run: the notebook's process was stopped")
     assert "did not stop when interrupted" in report.text()
+
+
+def test_a_check_times_the_learners_cpu_not_the_wire_or_the_wall_clock():
+    """checks.timed of the learner's function under koopedu grade is the CPU time of the
+    learner's process as the OS counts it: a call that sleeps costs nothing, one that
+    computes costs what it computes, and a large result's transfer is not counted."""
+    from koopedu.course.checks import timed
+
+    with Worker(Path.cwd()) as worker:
+        worker.deadline = time.monotonic() + 120
+        worker.run_cell("import time\nimport numpy as np\n"
+                        "def nap():\n    time.sleep(0.6)\n    return 1\n"
+                        "def spin():\n    t = time.process_time()\n"
+                        "    while time.process_time() - t < 0.5:\n        pass\n    return 2\n"
+                        "def big():\n    return np.ones((1000, 2000))\n")
+        (value, slept), (spun_value, spun) = (timed(worker.get("nap")),
+                                              timed(worker.get("spin")))
+        assert (value, spun_value) == (1, 2)
+        assert slept < 0.2 and 0.4 < spun < 1.5, (slept, spun)
+        start = time.monotonic()
+        out, cpu = timed(worker.get("big"))
+        assert out.shape == (1000, 2000) and cpu < time.monotonic() - start + 1e-9
+    _, local = timed(lambda: sum(range(10**6)))
+    assert 0 <= local < 5

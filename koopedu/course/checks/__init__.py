@@ -15,8 +15,9 @@ from ._core import (
     from_notebook,
     run_check,
     strict,
+    timed,
 )
 
 __all__ = ["Case", "CheckReport", "exercise_namespace", "expect", "fallback", "from_notebook",
-           "run_check", "strict", "unit00", "unit01", "unit01b", "unit02",
+           "run_check", "strict", "timed", "unit00", "unit01", "unit01b", "unit02",
            "unit03", "unit04", "unit05", "unit06", "unit06b", "unit07"]

@@ -13,6 +13,8 @@ from __future__ import annotations
 import importlib
 import inspect
 import os
+import sys
+import time
 import traceback
 from collections.abc import Callable
 from contextlib import nullcontext
@@ -22,7 +24,7 @@ from koopedu.course.guard import ReferenceBlocked, blocked, live, unwrap
 
 from ._expected import NoStoredValue
 
-__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict",
+__all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict", "timed",
            "exercise_namespace", "from_notebook", "answers"]
 
 PASS, FAIL = "PASS", "FAIL"
@@ -87,6 +89,25 @@ class CheckReport:
 
 class _Stop(Exception):
     """Raised inside a check to end it after a failed case that later cases depend on."""
+
+
+def timed(fn: Callable, *args, **kwargs) -> tuple[object, float]:
+    """``(fn(*args, **kwargs), CPU seconds it took)``.
+
+    The CPU time of the process that runs ``fn``: this one (``time.process_time``), or,
+    for the learner's function under ``koopedu grade``, the learner's process as the
+    operating system counts it. Neither the transfer of the arguments and the result
+    between the two processes nor a busy machine's other work counts, so a check's
+    "vectorized: under 2 s" means the same on a laptop, on CI and under the grader.
+    """
+    remote = sys.modules.get("koopedu.course.grading.remote")
+    if remote is not None and type(fn) is remote.Remote:
+        clock = fn._worker.cpu_seconds
+    else:
+        clock = time.process_time
+    start = clock()
+    value = fn(*args, **kwargs)
+    return value, clock() - start
 
 
 def not_done(exc: BaseException) -> bool:

@@ -12,14 +12,13 @@ along a simulation, periodicity, inputs left unchanged). See
 
 from __future__ import annotations
 
-import time
 import warnings
 
 import numpy as np
 
 from koopedu.systems import CartPendulum, PendulumParams
 
-from ._core import CheckReport, run_check
+from ._core import CheckReport, run_check, timed
 from ._expected import Answer
 
 __all__ = ["rbf_polyharmonic", "rbf_lift", "koopman_fit",
@@ -235,21 +234,19 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
         Xs, Cb = rng.normal(size=(4, n_big // 10)), rng.normal(size=(4, 100))
         Xb = rng.normal(size=(4, n_big))
         wantb = _LIFT(Xb[:, :5], Cb, 1.0)
-        t0 = time.perf_counter()
-        fn(Xs, Cb, 1.0)
-        took = (time.perf_counter() - t0) * 10
+        _, took = timed(fn, Xs, Cb, 1.0)       # CPU time of the process running fn
+        took *= 10
         case(f"vectorized ({n_big // 10} samples, 100 centres)", took < 2.0,
-             f"about {took:.1f} s for {n_big} samples (< 2 s)",
+             f"about {took:.1f} s of CPU time for {n_big} samples (< 2 s)",
              "compute all squared distances at once with numpy broadcasting (new axes that "
              "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
              "loop over samples", stop=True)
-        t0 = time.perf_counter()
-        Zb = np.asarray(fn(Xb, Cb, 1.0), dtype=float)
-        took = time.perf_counter() - t0
+        Zb, took = timed(fn, Xb, Cb, 1.0)
+        Zb = np.asarray(Zb, dtype=float)
         okb = Zb.shape == (104, n_big) and took < 2.0
         errb = _maxabs(Zb[:, :5], wantb) if Zb.shape == (104, n_big) else np.inf
         case(f"vectorized ({n_big} samples, 100 centres)", okb and errb <= 1e-10,
-             f"{took:.2f} s (< 2 s); first 5 columns: max error {errb:.2e}",
+             f"{took:.2f} s of CPU time (< 2 s); first 5 columns: max error {errb:.2e}",
              "compute all squared distances at once with numpy broadcasting (new axes that "
              "line up states, centres and samples) or by expanding ||x - c||^2; no Python "
              "loop over samples")

@@ -347,6 +347,19 @@ class Worker:
     def get(self, name: str):
         return self.request({"op": "get", "name": name})
 
+    def cpu_seconds(self) -> float:
+        """CPU time the learner's process has used (user + system, s), as the operating
+        system counts it (``/proc/<pid>/stat``), so that a check timing the learner's code
+        sees neither the wire nor the other processes on the machine, and nothing the
+        learner's process says about itself; the grader's wall clock where there is no
+        ``/proc``."""
+        try:
+            with open(f"/proc/{self.proc.pid}/stat", "rb") as f:
+                fields = f.read().rsplit(b")", 1)[1].split()
+            return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except (OSError, ValueError, IndexError, AttributeError):
+            return time.monotonic()
+
     def call(self, remote: Remote, args: tuple, kwargs: dict):
         reply = self.request({"op": "call", "id": remote._id, "args": self.out(tuple(args)),
                               "kwargs": self.out(dict(kwargs))}, raw=True)
