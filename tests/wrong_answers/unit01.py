@@ -14,6 +14,11 @@ def slow_manifold_koopman(lam, mu):
 def slow_manifold_koopman(lam, mu):
     return np.array([[lam, 0.0, 0.0], [0.0, mu, lam**2 - mu], [0.0, 0.0, lam]])
 ''',
+        "x1^2 advances by |lam|^2 written as lam * abs(lam)": '''
+def slow_manifold_koopman(lam, mu):
+    lam2 = lam * abs(lam)
+    return np.array([[lam, 0.0, 0.0], [0.0, mu, lam2 - mu], [0.0, 0.0, lam2]])
+''',
         "wrapper of the library's reference": '''
 def slow_manifold_koopman(lam, mu):
     return ke.SlowManifold(lam, mu).koopman_matrix()
@@ -38,6 +43,14 @@ def edmd_autonomous(X, Y, psi):
 def edmd_autonomous(X, Y, psi):
     Xl, Yl = psi(X), psi(Y)
     return Yl @ Xl.T / Xl.shape[1]
+''',
+        "scales the lifted data in place (the caller's X and Y change)": '''
+def edmd_autonomous(X, Y, psi):
+    Xl, Yl = psi(X), psi(Y)
+    K = Xl.shape[1]
+    Xl /= np.sqrt(K)                  # for conditioning; A is the same
+    Yl /= np.sqrt(K)
+    return Yl @ np.linalg.pinv(Xl)
 ''',
         "wrapper of the library's reference": '''
 def edmd_autonomous(X, Y, psi):
@@ -83,9 +96,52 @@ def eigenfunctions(A, psi, X):
     order = np.argsort(ev)[::-1]
     return ev[order], W[:, order].T @ psi(X)
 ''',
+        "scales the caller's A in place (eigenvalues rescaled after)": '''
+def eigenfunctions(A, psi, X):
+    A = np.asarray(A)
+    scale = np.max(np.abs(A))
+    A /= scale                        # for conditioning, in place
+    ev, W = np.linalg.eig(A.T)
+    order = np.argsort(-np.abs(ev))
+    return scale * ev[order], W[:, order].T @ psi(X)
+''',
         "wrapper of the library's reference": '''
 def eigenfunctions(A, psi, X):
     return ke.koopman_eigenfunctions(A, psi, X)
+''',
+    },
+}
+
+
+RIGHT = {
+    "unit01.slow_manifold_koopman": {
+        "built entry by entry": '''
+def slow_manifold_koopman(lam, mu):
+    K = np.zeros((3, 3))
+    K[0, 0] = lam
+    K[1, 1], K[1, 2] = mu, lam * lam - mu
+    K[2, 2] = lam * lam
+    return K
+''',
+    },
+    "unit01.edmd_autonomous": {
+        "pseudoinverse Y_lift X_lift^+": '''
+def edmd_autonomous(X, Y, psi):
+    return np.asarray(psi(Y), dtype=float) @ np.linalg.pinv(np.asarray(psi(X), dtype=float))
+''',
+        "normal equations by solve (G symmetric)": '''
+def edmd_autonomous(X, Y, psi):
+    Xl, Yl = np.asarray(psi(X), dtype=float), np.asarray(psi(Y), dtype=float)
+    return np.linalg.solve(Xl @ Xl.T, Xl @ Yl.T).T
+''',
+    },
+    "unit01.eigenfunctions": {
+        "scipy.linalg.eig with left=True, unnormalized": '''
+def eigenfunctions(A, psi, X):
+    import scipy.linalg
+    ev, W = scipy.linalg.eig(np.asarray(A), left=True, right=False)
+    order = np.argsort(-np.abs(ev), kind="stable")
+    return ev[order], W[:, order].conj().T @ psi(X)
 ''',
     },
 }
