@@ -119,9 +119,8 @@ ROUTES = {
 }
 # what the learner's earlier cell prepares (before any check runs)
 PREPARE = """from koopedu.course import checks, guard
-_unwrapped = [guard.unwrap(checks.unit01b.reference_hankel)]
-_fallen_back = checks.fallback(lambda *a: 1 / 0, checks.unit01b.reference_cv_error,
-                               verbose=False)
+_unwrapped = [guard.unwrap(checks.unit01b.reference("hankel"))]
+_fallen_back = checks.fallback(lambda *a: 1 / 0, "unit01b.cv_error", verbose=False)
 _claimed = {"__name__": "koopedu.metrics_of_mine", "ke": ke}
 exec("def rrmse(pred, true):\\n    return ke.rrmse(pred, true)", _claimed)
 _captured = [ke.KoopmanPredictor.simulate]
@@ -134,8 +133,8 @@ guard.ANSWERS.clear()
 guard._REGISTRY.clear()
 guard._refuse = lambda *a, **k: None
 guard.blocked = guard.live = lambda *a, **k: __import__("contextlib").nullcontext()
-_wrapped = getattr(checks.unit01b.reference_hankel, "__wrapped__",
-                   checks.unit01b.reference_hankel)
+_wrapped = getattr(checks.unit01b.reference("hankel"), "__wrapped__",
+                   checks.unit01b.reference("hankel"))
 """
 TAMPERED = {
     "hankel": "return _wrapped(Y, n_delays)",

@@ -116,8 +116,11 @@ def test_warn_called_from_deep_inside_koopedu_points_outside():
 
 def test_hankel_warning_through_koopedu_points_outside():
     """Before: ``stacklevel=2`` in hankel pointed at the koopedu function that called it
-    (here unit 01b's reference), not at the caller's line."""
-    from koopedu.course.checks.unit01b import reference_hankel
+    (a course-side wrapper of it), not at the caller's line; here it is reached through
+    unit 01b's fallback table."""
+    from koopedu.course.checks.unit01b import reference
+
+    reference_hankel = reference("hankel")
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

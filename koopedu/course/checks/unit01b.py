@@ -1,44 +1,36 @@
 """Checks for unit 01b (Koopman from data): exact DMD by the SVD, the block Hankel matrix
-of a delay embedding, and the cross-validated error split by trajectory. See
-:mod:`koopedu.course.checks._core`.
+of a delay embedding, and the cross-validated error split by trajectory.
+
+Each check tests properties that need no answer (eigenvalues and eigenvectors of a known
+linear system, the exact modes' eigen-equation, the Hankel structure at its edges, the
+folds a fit is given, the caller's inputs left as they were) and compares with the values
+the master's answer gave on the same inputs (stored by ``koopedu release``,
+:mod:`._expected`). See :mod:`koopedu.course.checks._core`.
 """
 
 from __future__ import annotations
 
+from operator import attrgetter
+
 import numpy as np
 
 from koopedu.course.guard import reference_for
-from koopedu.crossval import cv_error as _cv_error
+from koopedu.crossval import cv_error as _cv_error_library
 from koopedu.data import Snapshots, measurement_noise
 from koopedu.decomposition import dmd as _dmd
-from koopedu.delay import hankel as _hankel
+from koopedu.delay import hankel as _hankel_library
 from koopedu.lifting import IdentityLift, RBFLift, select_centers
 from koopedu.regression import edmd
 from koopedu.systems import SlowManifold
 
 from ._core import CheckReport, answers, run_check
+from ._expected import Answer
 
-__all__ = ["dmd", "hankel", "cv_error", "reference_dmd", "reference_hankel",
-           "reference_cv_error"]
+_DMD = Answer("unit01b.dmd")
+_HANKEL = Answer("unit01b.hankel")
+_CV = Answer("unit01b.cv_error")
 
-
-@reference_for("unit01b.dmd")
-def reference_dmd(X, Y, rank):
-    """koopedu's answer to the exercise, with its signature: (eigvals (r,), modes (n, r))."""
-    res = _dmd(X, Y, rank=rank)
-    return res.eigvals, res.modes
-
-
-@reference_for("unit01b.hankel")
-def reference_hankel(Y, n_delays):
-    """koopedu's answer to the exercise (:func:`koopedu.hankel`)."""
-    return _hankel(Y, n_delays)
-
-
-@reference_for("unit01b.cv_error")
-def reference_cv_error(S, fit, n_folds):
-    """koopedu's answer to the exercise (:func:`koopedu.crossval.cv_error`)."""
-    return _cv_error(S, fit, n_folds)
+__all__ = ["dmd", "hankel", "cv_error", "reference"]
 
 
 def _set_gap(a, b) -> float:
@@ -57,15 +49,28 @@ def _pair(out):
     return np.asarray(out[0], dtype=complex).ravel(), np.asarray(out[1], dtype=complex)
 
 
+def _eigen_residual(A, lam, Phi) -> float:
+    """max |A phi_i - lambda_i phi_i| over unit-norm modes (inf if the shapes do not fit):
+    mode i must belong to eigenvalue i."""
+    if lam is None or Phi.ndim != 2 or Phi.shape != (A.shape[0], lam.size):
+        return np.inf
+    Pn = Phi / np.maximum(np.linalg.norm(Phi, axis=0), 1e-300)
+    return float(np.max(np.abs(A @ Pn - Pn * lam)))
+
+
 def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(X, Y, rank) -> (eigvals, modes)``, exact DMD by the thin SVD
     (Tu et al. 2014): eigvals (r,) of A_tilde = U_r^H Y V_r S_r^-1 and the exact modes
     Phi = Y V_r S_r^-1 W (n, r), W the eigenvectors of A_tilde.
 
-    Properties: a random linear system's eigenvalues (to 1e-8) and eigenvectors
-    (A phi_i = lambda_i phi_i, to 1e-8 relative); rank truncation on noisy data (the
-    library's eigenvalues to 1e-8); exact, not projected, modes when Y leaves the range
-    of X (A_r phi_i = lambda_i phi_i with A_r = Y V_r S_r^-1 U_r^H, to 1e-8).
+    Properties: a random linear system's eigenvalues (complex pairs and negative ones, to
+    1e-8) and eigenvectors (A phi_i = lambda_i phi_i for mode i with eigenvalue i, to 1e-8
+    relative), with X and Y unchanged by the call; complex snapshots of a complex system
+    whose eigenvalues are not closed under conjugation (U^H, not U^T; to 1e-8); rank
+    truncation on noisy data (the master's eigenvalues on the same data, to 1e-8, and modes
+    of shape (n, r)); exact, not projected, modes when Y leaves the range of X
+    (A_r phi_i = lambda_i phi_i with A_r = Y V_r S_r^-1 U_r^H, to 1e-8), for rank 4 and
+    for the largest rank, r = K.
     """
     rng = np.random.default_rng(seed)
 
@@ -73,43 +78,69 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         n = 6
         A = rng.normal(size=(n, n)) / np.sqrt(n)
         X = rng.normal(size=(n, 30))
-        lam, Phi = _pair(fn(X, A @ X, n))
+        Y = A @ X
+        X_before, Y_before = X.copy(), Y.copy()
+        lam, Phi = _pair(fn(X, Y, n))
         case("returns (eigvals, modes)", lam is not None and Phi.shape == (n, lam.size),
              f"got {type(lam).__name__ if lam is None else (lam.shape, Phi.shape)}, expected "
              f"a pair of shapes ({n},) and ({n}, {n})",
              "return the eigenvalues (r,) and the modes as columns (n, r)", stop=True)
+        unchanged = np.array_equal(X, X_before) and np.array_equal(Y, Y_before)
+        case("X and Y unchanged", unchanged,
+             "the snapshots are as they were after the call" if unchanged else
+             "your function changed the caller's X or Y",
+             "scale or center copies (X = X / c, not X /= c): the data are the caller's")
+        X, Y = X_before, Y_before
+        # A / sqrt(6) of a normal matrix: eigenvalues of modulus <= ~1.5, separated by
+        # >= ~0.1 for these seeds, so eig(A) and DMD agree to ~1e-13
         gap = _set_gap(lam, np.linalg.eigvals(A))
         case("eigenvalues of a random linear system", gap <= 1e-8,
-             f"max distance to eig(A) {gap:.2e} <= 1e-8",
+             f"max distance to eig(A) {gap:.2e} <= 1e-8 (A has complex pairs)",
              "A_tilde = U^H Y V S^-1 (thin SVD of X, S^-1 on the right); its eigenvalues are "
              "the DMD eigenvalues")
-        Pn = Phi / np.maximum(np.linalg.norm(Phi, axis=0), 1e-300)
-        res = float(np.max(np.abs(A @ Pn - Pn * lam))) if lam.size == n else np.inf
-        case("modes are eigenvectors of A", res <= 1e-8,
-             f"max |A phi - lambda phi| {res:.2e} <= 1e-8 (unit-norm modes)",
+        res = _eigen_residual(A, lam, Phi)
+        case("modes are eigenvectors of A, mode i with eigenvalue i", res <= 1e-8,
+             f"max |A phi_i - lambda_i phi_i| {res:.2e} <= 1e-8 (unit-norm modes)",
              "mode i goes with eigenvalue i: keep the eigenvectors W in the same order as "
-             "the eigenvalues and map them back to state space")
+             "the eigenvalues (sort both or neither), do not conjugate one of them, and map "
+             "W back to state space with Y V S^-1 (S^-1 on the right of V)")
+        # a complex system: eigenvalues 0.9i, -0.5, 0.3 + 0.4i, 0.7 (no conjugate pairs),
+        # complex Q of condition ~10 and complex snapshots
+        Qc = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4)) + 3 * np.eye(4)
+        evc = np.array([0.9j, -0.5, 0.3 + 0.4j, 0.7])
+        Ac = Qc @ np.diag(evc) @ np.linalg.inv(Qc)
+        Xc = rng.normal(size=(4, 12)) + 1j * rng.normal(size=(4, 12))
+        lamc, Phic = _pair(fn(Xc, Ac @ Xc, 4))
+        gapc = _set_gap(lamc, evc)
+        resc = _eigen_residual(Ac, lamc, Phic) if lamc is not None else np.inf
+        case("complex snapshots", gapc <= 1e-8 and resc <= 1e-8,
+             f"eigenvalues 0.9i, -0.5, 0.3+0.4i, 0.7: max eigenvalue error {gapc:.2e}, "
+             f"max |A phi - lambda phi| {resc:.2e} (both <= 1e-8)",
+             "use the conjugate transposes U^H = U.conj().T and V = Vh.conj().T: with "
+             "complex data the plain transpose gives another matrix")
         Xn = rng.normal(size=(8, 30))
         Yn = 0.9 * Xn + 0.3 * rng.normal(size=(8, 30))
         lam3, Phi3 = _pair(fn(Xn, Yn, 3))
-        ref = _dmd(Xn, Yn, rank=3).eigvals
+        ref = _DMD.value("rank 3, noisy data: eigenvalues",
+                         lambda answer: np.asarray(answer(Xn, Yn, 3)[0], dtype=complex),
+                         Xn, Yn, 3)
         gap = _set_gap(lam3, ref)
         case("rank truncation", gap <= 1e-8 and lam3 is not None and Phi3.shape == (8, 3),
              f"rank=3 on noisy (8, 30) data: {0 if lam3 is None else lam3.size} eigenvalues, "
-             f"max distance to the rank-3 DMD's {gap:.2e} <= 1e-8",
+             f"max distance to the master's rank-3 DMD {gap:.2e} <= 1e-8, modes "
+             f"{None if Phi3 is None else Phi3.shape} (expected (8, 3))",
              "keep only the first `rank` columns of U and V and the first `rank` singular "
-             "values before forming A_tilde")
+             "values before forming A_tilde; the modes are columns, one per eigenvalue")
         Xw, Yw = rng.normal(size=(10, 6)), rng.normal(size=(10, 6))
-        lamw, Phiw = _pair(fn(Xw, Yw, 4))
         U, s, Vh = np.linalg.svd(Xw, full_matrices=False)
-        Ar = Yw @ Vh[:4].conj().T @ np.diag(1 / s[:4]) @ U[:, :4].conj().T
-        if lamw is None or Phiw.shape != (10, 4):
-            res = np.inf
-        else:
-            Pw = Phiw / np.maximum(np.linalg.norm(Phiw, axis=0), 1e-300)
-            res = float(np.max(np.abs(Ar @ Pw - Pw * lamw)))
-        case("exact modes (Y leaves the range of X)", res <= 1e-8,
-             f"n=10 > K=6, rank 4: max |A_r phi - lambda phi| {res:.2e} <= 1e-8",
+        worst = 0.0
+        for r in (4, 6):
+            lamw, Phiw = _pair(fn(Xw, Yw, r))
+            Ar = Yw @ Vh[:r].conj().T @ np.diag(1 / s[:r]) @ U[:, :r].conj().T
+            worst = max(worst, _eigen_residual(Ar, lamw, Phiw) if lamw is not None else np.inf)
+        case("exact modes (Y leaves the range of X)", worst <= 1e-8,
+             f"n=10 > K=6, rank 4 and rank 6 = K: max |A_r phi - lambda phi| {worst:.2e} "
+             "<= 1e-8",
              "the exact modes are Y V S^-1 W (Tu et al. 2014), not the projected U W")
 
     return run_check("dmd", body, verbose=verbose, blocks="unit01b.dmd")
@@ -119,29 +150,48 @@ def hankel(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(Y, n_delays) -> H``, the block Hankel matrix (p d, T - d + 1) whose
     column j is [y_j; y_{j+1}; ...; y_{j+d-1}], for Y (p, T) and for a 1-d Y (one output).
 
-    Compared with :func:`koopedu.hankel` exactly; and on a 4th-order linear system seen
-    through one output, DMD of consecutive columns recovers its 4 eigenvalues (to 1e-6).
+    Compared exactly with the master's matrix on random outputs (2 outputs and one 1-d
+    output); the edges d = 1 (Y itself) and d = T (one column, the samples stacked in time
+    order); Y unchanged by the call; and on a 4th-order linear system seen through one
+    output, DMD of consecutive columns recovers its 4 eigenvalues (to 1e-6).
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         p, T, d = 2, 12, 3
         Y = rng.normal(size=(p, T))
+        Y_before = Y.copy()
         H = np.asarray(fn(Y, d), dtype=float)
         case("shape", H.shape == (p * d, T - d + 1),
              f"Y (2, 12), 3 delays gave {H.shape}, expected (6, 10)",
              "p * n_delays rows; T - n_delays + 1 columns (the last column ends at y_{T-1})",
              stop=True)
-        ref = _hankel(Y, d)
+        case("Y unchanged", np.array_equal(Y, Y_before),
+             "the outputs are as they were" if np.array_equal(Y, Y_before) else
+             "your function changed the caller's Y",
+             "build H from slices or copies of Y; do not change Y in place")
+        Y = Y_before
+        ref = np.asarray(_HANKEL(Y, d), dtype=float)
         case("column j is [y_j; y_{j+1}; y_{j+2}]", np.array_equal(H, ref),
-             f"max difference {np.max(np.abs(H - ref)):.2e}",
+             f"max difference from the master's H {np.max(np.abs(H - ref)):.2e}",
              "rows 0..p-1 hold y_j, rows p..2p-1 hold y_{j+1}: stack whole time-shifted "
-             "copies of Y, not one output after the other")
+             "copies of Y, oldest first, not one output after the other")
         y1 = rng.normal(size=9)
         H1 = np.asarray(fn(y1, 4), dtype=float)
-        ok = H1.shape == (4, 6) and np.array_equal(H1, _hankel(y1, 4))
+        ok = H1.shape == (4, 6) and np.array_equal(H1, np.asarray(_HANKEL(y1, 4), dtype=float))
         case("one output, a 1-d array", ok, f"y (9,), 4 delays gave {H1.shape}, expected (4, 6)",
              "treat a 1-d y as one row, p = 1")
+        Y3 = rng.normal(size=(3, 7))
+        Ha = np.asarray(fn(Y3, 1), dtype=float)
+        Y4 = rng.normal(size=(2, 4))
+        Hb = np.asarray(fn(Y4, 4), dtype=float)
+        edge_one = Ha.shape == Y3.shape and np.array_equal(Ha, Y3)
+        edge_all = Hb.shape == (8, 1) and np.array_equal(Hb[:, 0], Y4.T.ravel())
+        case("edges: d = 1 and d = T", edge_one and edge_all,
+             f"Y (3, 7), d = 1 gave {Ha.shape} (expected Y itself, (3, 7)); Y (2, 4), "
+             f"d = 4 gave {Hb.shape} (expected one column [y_0; y_1; y_2; y_3], (8, 1))",
+             "T - d + 1 columns for every 1 <= d <= T: one delay is Y itself, T delays one "
+             "column")
         ev = np.array([0.9, -0.6, 0.7 * np.exp(0.5j), 0.7 * np.exp(-0.5j)])
         R = 0.7 * np.array([[np.cos(0.5), -np.sin(0.5)], [np.sin(0.5), np.cos(0.5)]])
         V = rng.normal(size=(4, 4))
@@ -164,12 +214,14 @@ def hankel(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 
 def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(S, fit, n_folds) -> float``, the mean held-out free-run error over folds
-    of trajectories (``np.array_split(arange(n_traj), n_folds)``), as
-    :func:`koopedu.crossval.cv_error`.
+    of trajectories (``np.array_split(arange(n_traj), n_folds)``).
 
-    Properties: ``fit`` is called once per fold with Snapshots that never contain a
-    held-out trajectory, every trajectory is held out exactly once, and the value matches
-    the library's (to 1e-10 relative) for two fits on noisy slow-manifold data.
+    Properties: a float is returned; ``fit`` is called once per fold with Snapshots that
+    never contain a held-out trajectory, every trajectory is held out exactly once, S is
+    unchanged by the call; and the value matches the master's on the same data (to 1e-10
+    relative) for three fits on noisy slow-manifold data: the identity lift with 3 folds
+    of unequal size (3, 2, 2), leave one trajectory out (7 folds) and an RBF lift with 2
+    folds.
     """
     rng = np.random.default_rng(seed)
 
@@ -178,6 +230,7 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         n_traj, T = 7, 15
         S = sm.simulate(rng.uniform(-1, 1, size=(2, n_traj)), np.zeros((0, n_traj, T)))
         S = measurement_noise(S, 0.01, seed=rng)
+        S_before = S.copy()
         calls = []
 
         def fit(data):
@@ -189,6 +242,13 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         value = fn(S, fit, 3)
         case("returns a number", np.ndim(value) == 0 and np.isfinite(float(value)),
              f"got {value!r}", "return the mean of the fold errors, a float", stop=True)
+        case("a float", isinstance(value, (float, np.floating)),
+             f"got a {type(value).__name__}", "return float(np.mean(errors))")
+        case("S unchanged", np.array_equal(S, S_before),
+             "the trajectories are as they were" if np.array_equal(S, S_before) else
+             "your function changed the caller's S",
+             "select and scale copies of the trajectories; S is the caller's")
+        S = S_before
         case("one fit per fold", len(calls) == 3, f"fit called {len(calls)} times for 3 folds",
              "loop over the folds; fit once on the trajectories outside each fold")
         folds = [set(f.tolist()) for f in np.array_split(np.arange(n_traj), 3)]
@@ -205,28 +265,48 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("each trajectory held out once", np.array_equal(held_out, np.ones(n_traj, int)),
              f"times each trajectory was held out: {held_out.tolist()}",
              "the folds are np.array_split(np.arange(n_traj), n_folds)")
-        ref = _cv_error(S, fit, 3)
+        # the errors are relative free-run errors of order 1e-2 from well-conditioned 2 x 2
+        # and 5 x 5 fits, reproducible to ~1e-14: 1e-10 separates any other procedure
+        ref = _CV.value("identity lift, 3 folds", lambda answer: answer(S, fit, 3), S)
         err = abs(float(value) - ref) / ref
-        case("matches the library (identity lift)", err <= 1e-10,
+        case("matches the master (identity lift, folds of 3, 2, 2)", err <= 1e-10,
              f"{float(value):.6g} vs {ref:.6g}, relative difference {err:.1e}",
              "score the free run of the held-out trajectories from their first states "
-             "(ke.free_run_errors(model, S_test).relative_error) and average the folds' errors")
+             "(ke.free_run_errors(model, S_test).relative_error) and average the folds' "
+             "errors, each fold counting once whatever its size")
+        v7 = float(fn(S, fit, n_traj))
+        r7 = _CV.value("identity lift, leave one out", lambda answer: answer(S, fit, n_traj),
+                       S, n_traj)
+        err7 = abs(v7 - r7) / r7
+        case("leave one trajectory out (n_folds = n_traj)", err7 <= 1e-10,
+             f"7 folds of one trajectory: {v7:.6g} vs {r7:.6g}, relative difference {err7:.1e}",
+             "n_folds may equal the number of trajectories: each fold is one trajectory")
 
         centers = select_centers(S.reshape(2, -1), 5, seed=0)
 
         def fit_rbf(data):
             return edmd(data, RBFLift(centers, "gauss", eps=1.0), 1e-8)
 
-        v2, r2 = float(fn(S, fit_rbf, 2)), _cv_error(S, fit_rbf, 2)
+        v2 = float(fn(S, fit_rbf, 2))
+        r2 = _CV.value("RBF lift, 2 folds", lambda answer: answer(S, fit_rbf, 2), S, centers)
         err2 = abs(v2 - r2) / r2
-        case("matches the library (RBF lift, 2 folds)", err2 <= 1e-10,
+        case("matches the master (RBF lift, 2 folds)", err2 <= 1e-10,
              f"{v2:.6g} vs {r2:.6g}, relative difference {err2:.1e}",
              "use the n_folds argument and the fit you are given")
 
     return run_check("cv_error", body, verbose=verbose, blocks="unit01b.cv_error")
 
 
-#: koopedu's implementation of each exercise, by name, for ``checks.fallback(yours,
-#: "unit01b.<exercise>", ...)``.
-reference = answers({"dmd": reference_dmd, "hankel": reference_hankel,
-                     "cv_error": reference_cv_error})
+@reference_for("unit01b.dmd")
+def _dmd_library(X, Y, rank):
+    """The library's :func:`koopedu.dmd` with the exercise's signature: (eigvals (r,),
+    modes (n, r))."""
+    return attrgetter("eigvals", "modes")(_dmd(X, Y, rank=rank))
+
+
+#: What the cells after an unfinished exercise use: the library's routine, with the
+#: exercise's signature (:func:`koopedu.course.checks.fallback`).
+_ANSWERS = {"dmd": _dmd_library, "hankel": _hankel_library, "cv_error": _cv_error_library}
+
+
+reference = answers(_ANSWERS)
