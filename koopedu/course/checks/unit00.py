@@ -31,9 +31,10 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(f, x, u, dt) -> x_next``, one classical Runge-Kutta step (zero-order hold).
 
     Properties: the output has the shape of ``x``; it matches the master's step on a
-    random linear system and on Van der Pol (to 1e-12, relative); the global error on dx/dt = -x over 1 s shrinks like dt^4
-    (observed order between 3.7 and 4.3), which Euler (order 1) or a wrong last stage
-    (order 2, the bug in Korda and Mezic's code) cannot reach.
+    random linear system and on Van der Pol with 5 states as columns (to 1e-12, relative);
+    x and u are unchanged by the call; the global error on dx/dt = -x over 1 s shrinks
+    like dt^4 (observed order between 3.7 and 4.3), which Euler (order 1) or a wrong last
+    stage (order 2, the bug in Korda and Mezic's code) cannot reach.
     """
     rng = np.random.default_rng(seed)
 
@@ -45,10 +46,18 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         x = rng.normal(size=n)
         u = rng.normal(size=m)
         dt = 0.1
-        out = np.asarray(fn(f, x, u, dt), dtype=float)
+        x_before, u_before = x.copy(), u.copy()
+        out = np.asarray(fn(f, x, u, dt), dtype=float).copy()
         case("shape", out.shape == x.shape, f"returned shape {out.shape}, expected {x.shape}",
              "the step returns the next state, an array shaped like x (not a slope or a "
              "list of stages)", stop=True)
+        unchanged = np.array_equal(x, x_before) and np.array_equal(u, u_before)
+        case("x and u unchanged", unchanged,
+             "the caller's state and input are as they were" if unchanged else
+             "your step changed the caller's x or u",
+             "return a new array, x + dt / 6 * (...), instead of updating x in place "
+             "(x += ... changes the state the caller still holds)")
+        x, u = x_before, u_before
         ref = _RK4.value("linear system", lambda rk4: rk4(f, x, u, dt), A, B, x, u, dt)
         err = float(np.max(np.abs(out - ref)) / max(1.0, np.max(np.abs(ref))))
         one_ok = err <= 1e-12
@@ -93,32 +102,52 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     E = 1/2 (M+m) x_dot^2 + m l cos(theta) x_dot theta_dot + 1/2 m l^2 theta_dot^2
     + m g l cos(theta), from the bob position (2.46) of the thesis, x_G = x + l sin(theta),
     y_G = l cos(theta); for x of shape (4,) or (4, T).
-    Compared with the master's energy on random states and parameters (relative
-    tolerance 1e-10), and checked to be conserved along a
+    Compared with the master's energy on random states and parameters, gravity included
+    (relative tolerance 1e-10); at rest the energy is the potential m g l cos(theta) alone
+    (to 1e-12); x is unchanged by the call; and the energy is conserved along a
     frictionless, unforced simulation (relative drift <= 1e-4; RK4 alone gives ~1e-6).
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         p = PendulumParams(M=rng.uniform(0.5, 2.0), m=rng.uniform(0.05, 0.5),
-                           l=rng.uniform(0.2, 1.0), g=9.81, mu=0.0)
+                           l=rng.uniform(0.2, 1.0), g=rng.uniform(1.5, 25.0), mu=0.0)
         pend = CartPendulum(p)
         x = np.array([0.1, 0.3, 2.5, -1.2])
         e = np.asarray(fn(x, p.M, p.m, p.l, p.g), dtype=float)
         case("one state gives a number", e.size == 1, f"returned shape {e.shape}",
              "for x of shape (4,) return a scalar", stop=True)
         X = rng.uniform([-1, -2, -np.pi, -5], [1, 2, np.pi, 5], size=(6, 4)).T
-        E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
+        X_before = X.copy()
+        E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float).copy()
+        unchanged = np.array_equal(X, X_before)
+        case("x unchanged", unchanged,
+             "the caller's states are as they were" if unchanged else
+             "your function changed the caller's x",
+             "read the state, do not write it: wrapping theta or scaling in place (x[2] = "
+             "..., x *= ...) changes the caller's array")
+        X = X_before
         ref = np.asarray(_ENERGY(X, p.M, p.m, p.l, p.g), dtype=float)
         ok_shape = E.shape == ref.shape
         case("states as columns", ok_shape, f"x of shape (4, 6) gave {E.shape}, expected (6,)",
              "index the rows: x_dot = x[1], theta = x[2], theta_dot = x[3]", stop=True)
         err = float(np.max(np.abs(E - ref)) / np.max(np.abs(ref)))
         case("matches the expected energy", err <= 1e-10,
-             f"max relative error {err:.2e} <= 1e-10 on 6 random states",
+             f"max relative error {err:.2e} <= 1e-10 on 6 random states, g = {p.g:.2f} m/s^2",
              "differentiate x_G and y_G with the chain rule (theta depends on time), square "
              "and add them, and check every sign and factor 1/2 of the cross term "
              "x_dot theta_dot")
+        rest = np.vstack([rng.uniform(-1, 1, 5), np.zeros(5), rng.uniform(-np.pi, np.pi, 5),
+                          np.zeros(5)])
+        Er = np.asarray(fn(rest, p.M, p.m, p.l, p.g), dtype=float)
+        potential = p.m * p.g * p.l * np.cos(rest[2])
+        err = (float(np.max(np.abs(Er - potential))) / (p.m * p.g * p.l)
+               if Er.shape == potential.shape else np.inf)
+        case("at rest: the potential m g l cos(theta)", err <= 1e-12,
+             f"5 states at rest (x_dot = theta_dot = 0): max error {err:.1e} <= 1e-12, in "
+             "units of m g l",
+             "with no motion only the potential is left: m g l cos(theta), the bob's height "
+             "l cos(theta) above the pivot, with the g you are given")
         X = pend.simulate(np.array([0.0, 0.0, 0.5, 0.0]), np.zeros((1, 200)), 0.01)
         E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
         drift = float(np.ptp(E) / np.max(np.abs(E)))
