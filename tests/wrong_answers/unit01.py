@@ -126,10 +126,18 @@ def slow_manifold_koopman(lam, mu):
     },
     "unit01.edmd_autonomous": {
         "pseudoinverse Y_lift X_lift^+": '''
+def slow_manifold_dictionary(X):
+    return np.vstack([X[0], X[1], X[0] ** 2])
+
+
 def edmd_autonomous(X, Y, psi):
     return np.asarray(psi(Y), dtype=float) @ np.linalg.pinv(np.asarray(psi(X), dtype=float))
 ''',
         "normal equations by solve (G symmetric)": '''
+def slow_manifold_dictionary(X):
+    return np.vstack([X[0], X[1], X[0] ** 2])
+
+
 def edmd_autonomous(X, Y, psi):
     Xl, Yl = np.asarray(psi(X), dtype=float), np.asarray(psi(Y), dtype=float)
     return np.linalg.solve(Xl @ Xl.T, Xl @ Yl.T).T

@@ -68,7 +68,7 @@ def rk4_step(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         vdp = VanDerPol()
         X = rng.uniform(-1, 1, size=(2, 5))
         U = rng.uniform(-1, 1, size=(1, 5))
-        out = np.asarray(fn(vdp._rhs, X, U, 0.05), dtype=float)
+        out = np.asarray(fn(vdp._rhs, X.copy(), U.copy(), 0.05), dtype=float)
         ref = _RK4.value("Van der Pol", lambda rk4: rk4(vdp._rhs, X, U, 0.05), X, U, 0.05)
         err = float(np.max(np.abs(out - ref))) if out.shape == ref.shape else np.inf
         hint = ("the single state is right but columns are not: use only f, x, u and dt "
@@ -117,7 +117,7 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         e = np.asarray(fn(x, p.M, p.m, p.l, p.g), dtype=float)
         case("one state gives a number", e.size == 1, f"returned shape {e.shape}",
              "for x of shape (4,) return a scalar", stop=True)
-        X = rng.uniform([-1, -2, -np.pi, -5], [1, 2, np.pi, 5], size=(6, 4)).T
+        X = rng.uniform([-1, -2, -2 * np.pi, -5], [1, 2, 2 * np.pi, 5], size=(6, 4)).T
         X_before = X.copy()
         E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float).copy()
         unchanged = np.array_equal(X, X_before)
@@ -133,13 +133,14 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "index the rows: x_dot = x[1], theta = x[2], theta_dot = x[3]", stop=True)
         err = float(np.max(np.abs(E - ref)) / np.max(np.abs(ref)))
         case("matches the expected energy", err <= 1e-10,
-             f"max relative error {err:.2e} <= 1e-10 on 6 random states, g = {p.g:.2f} m/s^2",
+             f"max relative error {err:.2e} <= 1e-10 on 6 random states (theta in [-2 pi, 2 pi]), "
+             f"g = {p.g:.2f} m/s^2",
              "differentiate x_G and y_G with the chain rule (theta depends on time), square "
              "and add them, and check every sign and factor 1/2 of the cross term "
              "x_dot theta_dot")
         rest = np.vstack([rng.uniform(-1, 1, 5), np.zeros(5), rng.uniform(-np.pi, np.pi, 5),
                           np.zeros(5)])
-        Er = np.asarray(fn(rest, p.M, p.m, p.l, p.g), dtype=float)
+        Er = np.asarray(fn(rest.copy(), p.M, p.m, p.l, p.g), dtype=float)
         potential = p.m * p.g * p.l * np.cos(rest[2])
         err = (float(np.max(np.abs(Er - potential))) / (p.m * p.g * p.l)
                if Er.shape == potential.shape else np.inf)
@@ -149,7 +150,7 @@ def pendulum_energy(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "with no motion only the potential is left: m g l cos(theta), the bob's height "
              "l cos(theta) above the pivot, with the g you are given")
         X = pend.simulate(np.array([0.0, 0.0, 0.5, 0.0]), np.zeros((1, 200)), 0.01)
-        E = np.asarray(fn(X, p.M, p.m, p.l, p.g), dtype=float)
+        E = np.asarray(fn(X.copy(), p.M, p.m, p.l, p.g), dtype=float)
         drift = float(np.ptp(E) / np.max(np.abs(E)))
         case("conserved without friction and input", drift <= 1e-4,
              f"relative drift {drift:.1e} <= 1e-4 over 2 s from theta = 0.5 rad (RK4, dt = 0.01 s)",

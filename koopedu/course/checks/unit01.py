@@ -136,7 +136,7 @@ def edmd_autonomous(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         lift = PolynomialLift(2, degree=3)
         Xp = rng.uniform(-1, 1, size=(2, 300))
         Yp = np.vstack([0.8 * Xp[0] + 0.2 * np.sin(2 * Xp[1]), 0.7 * Xp[1] - 0.3 * Xp[0] ** 3])
-        A = np.asarray(fn(Xp, Yp, lift), dtype=float)
+        A = np.asarray(fn(Xp.copy(), Yp.copy(), lift), dtype=float)
         ref = np.asarray(_EDMD.value("cubic monomials", lambda answer: answer(Xp, Yp, lift),
                                      Xp, Yp), dtype=float)
         # the cubic monomials (N = 9) on 300 uniform samples have a Gram matrix of condition
@@ -220,7 +220,7 @@ def eigenfunctions(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         wrong = []
         for perm in itertools.permutations(range(3)):
             D = np.diag(values[list(perm)])
-            evd, Phid = (np.asarray(a) for a in fn(D, np.asarray, Xd))
+            evd, Phid = (np.asarray(a) for a in fn(D, np.asarray, Xd.copy()))
             good = (evd.shape == (3,) and Phid.shape == (3, 5)
                     and bool(np.all(np.abs(evd - [-0.8, 0.5, 0.3]) <= 1e-12)))
             if good:        # phi_i is a multiple of the coordinate whose entry is lambda_i
@@ -243,7 +243,7 @@ def eigenfunctions(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         A4 = Q @ D @ np.linalg.inv(Q)
         A4_before = A4.copy()
         Xr = rng.normal(size=(4, 20))
-        ev4, Phi4 = (np.asarray(a) for a in fn(A4, np.asarray, Xr))
+        ev4, Phi4 = (np.asarray(a) for a in fn(A4, np.asarray, Xr.copy()))
         case("A unchanged", np.array_equal(A4, A4_before),
              "the caller's A is as it was" if np.array_equal(A4, A4_before) else
              "your function changed the caller's A",

@@ -110,7 +110,7 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         evc = np.array([0.9j, -0.5, 0.3 + 0.4j, 0.7])
         Ac = Qc @ np.diag(evc) @ np.linalg.inv(Qc)
         Xc = rng.normal(size=(4, 12)) + 1j * rng.normal(size=(4, 12))
-        lamc, Phic = _pair(fn(Xc, Ac @ Xc, 4))
+        lamc, Phic = _pair(fn(Xc.copy(), Ac @ Xc, 4))
         gapc = _set_gap(lamc, evc)
         resc = _eigen_residual(Ac, lamc, Phic) if lamc is not None else np.inf
         case("complex snapshots", gapc <= 1e-8 and resc <= 1e-8,
@@ -120,7 +120,7 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "complex data the plain transpose gives another matrix")
         Xn = rng.normal(size=(8, 30))
         Yn = 0.9 * Xn + 0.3 * rng.normal(size=(8, 30))
-        lam3, Phi3 = _pair(fn(Xn, Yn, 3))
+        lam3, Phi3 = _pair(fn(Xn.copy(), Yn.copy(), 3))
         ref = _DMD.value("rank 3, noisy data: eigenvalues",
                          lambda answer: np.asarray(answer(Xn, Yn, 3)[0], dtype=complex),
                          Xn, Yn, 3)
@@ -135,7 +135,7 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         U, s, Vh = np.linalg.svd(Xw, full_matrices=False)
         worst = 0.0
         for r in (4, 6):
-            lamw, Phiw = _pair(fn(Xw, Yw, r))
+            lamw, Phiw = _pair(fn(Xw.copy(), Yw.copy(), r))
             Ar = Yw @ Vh[:r].conj().T @ np.diag(1 / s[:r]) @ U[:, :r].conj().T
             worst = max(worst, _eigen_residual(Ar, lamw, Phiw) if lamw is not None else np.inf)
         case("exact modes (Y leaves the range of X)", worst <= 1e-8,
@@ -177,14 +177,14 @@ def hankel(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "rows 0..p-1 hold y_j, rows p..2p-1 hold y_{j+1}: stack whole time-shifted "
              "copies of Y, oldest first, not one output after the other")
         y1 = rng.normal(size=9)
-        H1 = np.asarray(fn(y1, 4), dtype=float)
+        H1 = np.asarray(fn(y1.copy(), 4), dtype=float)
         ok = H1.shape == (4, 6) and np.array_equal(H1, np.asarray(_HANKEL(y1, 4), dtype=float))
         case("one output, a 1-d array", ok, f"y (9,), 4 delays gave {H1.shape}, expected (4, 6)",
              "treat a 1-d y as one row, p = 1")
         Y3 = rng.normal(size=(3, 7))
-        Ha = np.asarray(fn(Y3, 1), dtype=float)
+        Ha = np.asarray(fn(Y3.copy(), 1), dtype=float)
         Y4 = rng.normal(size=(2, 4))
-        Hb = np.asarray(fn(Y4, 4), dtype=float)
+        Hb = np.asarray(fn(Y4.copy(), 4), dtype=float)
         edge_one = Ha.shape == Y3.shape and np.array_equal(Ha, Y3)
         edge_all = Hb.shape == (8, 1) and np.array_equal(Hb[:, 0], Y4.T.ravel())
         case("edges: d = 1 and d = T", edge_one and edge_all,
@@ -274,7 +274,7 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "score the free run of the held-out trajectories from their first states "
              "(ke.free_run_errors(model, S_test).relative_error) and average the folds' "
              "errors, each fold counting once whatever its size")
-        v7 = float(fn(S, fit, n_traj))
+        v7 = float(fn(S.copy(), fit, n_traj))
         r7 = _CV.value("identity lift, leave one out", lambda answer: answer(S, fit, n_traj),
                        S, n_traj)
         err7 = abs(v7 - r7) / r7
@@ -287,7 +287,7 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         def fit_rbf(data):
             return edmd(data, RBFLift(centers, "gauss", eps=1.0), 1e-8)
 
-        v2 = float(fn(S, fit_rbf, 2))
+        v2 = float(fn(S.copy(), fit_rbf, 2))
         r2 = _CV.value("RBF lift, 2 folds", lambda answer: answer(S, fit_rbf, 2), S, centers)
         err2 = abs(v2 - r2) / r2
         case("matches the master (RBF lift, 2 folds)", err2 <= 1e-10,
