@@ -91,8 +91,9 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "your function changed the caller's X or Y",
              "scale or center copies (X = X / c, not X /= c): the data are the caller's")
         X, Y = X_before, Y_before
-        # A / sqrt(6) of a normal matrix: eigenvalues of modulus <= ~1.5, separated by
-        # >= ~0.1 for these seeds, so eig(A) and DMD agree to ~1e-13
+        # A / sqrt(6) of a normal matrix, cond(X) ~ 2.5: DMD of exact data gives A's
+        # eigenvalues to ~cond(eigenvectors) * 1e-15 (cond 5 at seed 0, 340 at seed 5,
+        # where two eigenvalues are 0.006 apart), far below 1e-8
         gap = _set_gap(lam, np.linalg.eigvals(A))
         case("eigenvalues of a random linear system", gap <= 1e-8,
              f"max distance to eig(A) {gap:.2e} <= 1e-8 (A has complex pairs)",
@@ -105,7 +106,7 @@ def dmd(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "the eigenvalues (sort both or neither), do not conjugate one of them, and map "
              "W back to state space with Y V S^-1 (S^-1 on the right of V)")
         # a complex system: eigenvalues 0.9i, -0.5, 0.3 + 0.4i, 0.7 (no conjugate pairs),
-        # complex Q of condition ~10 and complex snapshots
+        # complex Q of condition 4-30 at the seeds used, and complex snapshots
         Qc = rng.normal(size=(4, 4)) + 1j * rng.normal(size=(4, 4)) + 3 * np.eye(4)
         evc = np.array([0.9j, -0.5, 0.3 + 0.4j, 0.7])
         Ac = Qc @ np.diag(evc) @ np.linalg.inv(Qc)
@@ -265,8 +266,11 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("each trajectory held out once", np.array_equal(held_out, np.ones(n_traj, int)),
              f"times each trajectory was held out: {held_out.tolist()}",
              "the folds are np.array_split(np.arange(n_traj), n_folds)")
-        # the errors are relative free-run errors of order 1e-2 from well-conditioned 2 x 2
-        # and 5 x 5 fits, reproducible to ~1e-14: 1e-10 separates any other procedure
+        # relative free-run errors of 0.3-0.7 (a linear or RBF fit of a nonlinear map run
+        # freely); a correct loop makes the same fits on the same samples, so it agrees to
+        # rounding (0 difference for the master, the library and the RIGHT alternatives);
+        # 1e-10 leaves room for another summation order, while the typical wrong splits
+        # and scores (by snapshot, interleaved, size-weighted, one-step) differ by 3 % or more
         ref = _CV.value("identity lift, 3 folds", lambda answer: answer(S, fit, 3), S)
         err = abs(float(value) - ref) / ref
         case("matches the master (identity lift, folds of 3, 2, 2)", err <= 1e-10,
