@@ -96,6 +96,12 @@ def eigenfunctions(A, psi, X):
     order = np.argsort(ev)[::-1]
     return ev[order], W[:, order].T @ psi(X)
 ''',
+        "conjugate transpose W^H psi instead of W^T psi": '''
+def eigenfunctions(A, psi, X):
+    ev, W = np.linalg.eig(np.asarray(A).T)
+    order = np.argsort(-np.abs(ev))
+    return ev[order], W[:, order].conj().T @ psi(X)
+''',
         "scales the caller's A in place (eigenvalues rescaled after)": '''
 def eigenfunctions(A, psi, X):
     A = np.asarray(A)
