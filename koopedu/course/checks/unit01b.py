@@ -244,7 +244,9 @@ def cv_error(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("returns a number", np.ndim(value) == 0 and np.isfinite(float(value)),
              f"got {value!r}", "return the mean of the fold errors, a float", stop=True)
         case("a float", isinstance(value, (float, np.floating)),
-             f"got a {type(value).__name__}", "return float(np.mean(errors))")
+             f"got a {type(value).__name__}",
+             "the specification asks for a Python float: convert the mean of the fold "
+             "errors, which numpy gives as an array or a numpy scalar")
         case("S unchanged", np.array_equal(S, S_before),
              "the trajectories are as they were" if np.array_equal(S, S_before) else
              "your function changed the caller's S",
