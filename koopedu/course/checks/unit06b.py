@@ -1,21 +1,28 @@
 """Checks for unit 06b (when Koopman MPC wins): the disturbance-augmented model, the
-steady-state Kalman gain and the LQR terminal weight.
+steady-state Kalman gain, the LQR terminal weight and the level of the terminal set.
+
+Each check compares the learner's function on seeded random inputs with the values the
+master's answer gave on them (stored by ``koopedu release``, :mod:`._expected`), and tests
+properties that need no stored value: the Riccati residual, the stability of the loop,
+the invariance of the augmented model, the tightness of the terminal set, that the
+caller's arrays are left unchanged. See :mod:`koopedu.course.checks._core`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from koopedu.estimation import augment_disturbance as _augment
-from koopedu.estimation import kalman_gain as _kalman_gain
-from koopedu.mpc.terminal import ellipsoid_level as _ellipsoid_level
-from koopedu.mpc.terminal import terminal_weight as _terminal_weight
-
 from ._core import CheckReport, run_check
+from ._expected import Answer
 
 __all__ = ["augment_disturbance", "kalman_gain", "terminal_weight", "ellipsoid_level"]
 
 TOL = 1e-8
+
+_AUGMENT = Answer("unit06b.augment_disturbance")
+_KALMAN = Answer("unit06b.kalman_gain")
+_TERMINAL = Answer("unit06b.terminal_weight")
+_LEVEL = Answer("unit06b.ellipsoid_level")
 
 
 def _random_system(rng, n, m):
@@ -29,23 +36,50 @@ def _err(got, want) -> float:
     return float(np.max(np.abs(got - want))) if got.shape == want.shape else np.inf
 
 
+def _errs(got, want) -> float:
+    """The largest error over a tuple of arrays (inf if the tuple does not match)."""
+    if not isinstance(got, (tuple, list)) or len(got) != len(want):
+        return np.inf
+    return max(_err(g, w) for g, w in zip(got, want, strict=True))
+
+
+def _changed(originals: dict, passed: dict) -> list[str]:
+    """The names of the arrays the learner's function changed in place."""
+    return [k for k, v in originals.items()
+            if not (np.shape(passed[k]) == np.shape(v)
+                    and np.array_equal(passed[k], v, equal_nan=True))]
+
+
+def _unchanged_case(case, label, originals, passed):
+    bad = _changed(originals, passed)
+    case(f"inputs unchanged [{label}]", not bad,
+         f"your function changed {', '.join(bad)} in place" if bad else "the caller's "
+         "arrays are as they were", "work on copies (np.array(X, float), X + 0, "
+         "X.copy()): np.asarray of a float array is the caller's array itself, and "
+         "+=, -=, [...] = on it change the caller's data")
+
+
 def augment_disturbance(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(A, B) -> (Aa, Ba, Ca)``: the constant input-disturbance model
-    Aa = [[A, B], [0, I]], Ba = [B; 0], Ca = [I, 0], for (N, m) = (5, 1) and (4, 2).
+    Aa = [[A, B], [0, I]], Ba = [B; 0], Ca = [I, 0], for (N, m) = (5, 1), (4, 2) and an
+    integer A.
 
-    Cases: three arrays of the right shapes; equal to koopedu's within 1e-12; the
-    disturbance stays constant and acts like the input (a step with d gives the same
-    z+ as a step with u = d); the measurement sees z only.
+    Cases: three arrays of the right shapes; the disturbance stays constant and acts like
+    the input (a step with d gives the same z+ as a step with u = d); the measurement sees
+    z only; equal to the master's model within 1e-12 (exact block copies: only rounding of
+    the copies, none); A and B unchanged; with m = 2 the disturbance block is the
+    identity (with m = 1 a block of ones is too); an integer A does not truncate B.
     """
     rng = np.random.default_rng(seed)
 
     def body(case):
         A, B = _random_system(rng, 5, 1)
-        out = fn(A.copy(), B.copy())
+        passed = {"A": A.copy(), "B": B.copy()}
+        out = fn(passed["A"], passed["B"])
         ok = isinstance(out, (tuple, list)) and len(out) == 3
         case("returns (Aa, Ba, Ca)", ok, f"got {type(out).__name__}",
              "return a tuple of three arrays", stop=True)
-        want = _augment(A, B)
+        want = _AUGMENT(A, B)
         shapes = tuple(np.shape(o) for o in out)
         case("shapes (N+m, N+m), (N+m, m), (N, N+m)", shapes == tuple(w.shape for w in want),
              f"found {shapes}, want {tuple(w.shape for w in want)}",
@@ -61,11 +95,25 @@ def augment_disturbance(fn, *, verbose: bool = True, seed: int = 0) -> CheckRepo
         case("the measurement is psi(x) = z", _err(Ca @ np.r_[z, d], z) < 1e-12,
              f"off by {_err(Ca @ np.r_[z, d], z):.2g}",
              "Ca picks z out of [z; d]; d is not measured")
+        err = _errs(out, want)
+        case("the master's model, (N, m) = (5, 1)", err < 1e-12, f"max error {err:.2g}",
+             "Aa = [[A, B], [0, I]], Ba = [B; 0], Ca = [I, 0]")
+        _unchanged_case(case, "(N, m) = (5, 1)", {"A": A, "B": B}, passed)
         A2, B2 = _random_system(rng, 4, 2)
         got = fn(A2.copy(), B2.copy())
-        err = max(_err(g, w) for g, w in zip(got, _augment(A2, B2), strict=False))
+        err = _errs(got, _AUGMENT(A2, B2))
         case("two inputs (N, m) = (4, 2)", err < 1e-12, f"max error {err:.2g}",
-             "use the shape of B for m, not a fixed 1")
+             "use the shape of B for m, not a fixed 1; the disturbance block is the m x m "
+             "identity np.eye(m) (a block of ones is the identity only for m = 1)")
+        # the double integrator with dt = 1 as an integer array, B in floats: a model
+        # built in an array made like A (np.zeros_like(A)) is integer and truncates B
+        A3, B3 = np.array([[1, 1], [0, 1]]), np.array([[0.5], [1.0]])
+        got = fn(A3.copy(), B3.copy())
+        err = _errs(got, _AUGMENT(A3, B3))
+        case("an integer A (the double integrator, dt = 1)", err < 1e-12,
+             f"max error {err:.2g}",
+             "build the blocks in floats (np.zeros((N + m, N + m)), np.block): an array "
+             "made like an integer A is integer, and 0.5 written into it becomes 0")
 
     return run_check("augment_disturbance", body, verbose=verbose,
                      blocks="unit06b.augment_disturbance")
@@ -75,8 +123,10 @@ def kalman_gain(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(A, C, W, V) -> (L, P)``: the steady-state Kalman gain and prior covariance.
 
     Cases: shapes; P solves the filter's Riccati equation (residual < 1e-8 relative);
-    L = P C^T (C P C^T + V)^-1 and P equal koopedu's; the error dynamics (I - L C) A are
-    stable; a second system with p = 2 measurements; a slowly converging filter (a
+    L = P C^T (C P C^T + V)^-1 equal to the master's gain (1e-7 relative: the DARE of these
+    well-conditioned cases is solved to ~1e-14, so this is loose by seven digits); the error
+    dynamics (I - L C) A are stable; A, C, W and V unchanged; a second system with p = 2
+    measurements and a full (not diagonal) V; a slowly converging filter (a
     constant-velocity model with W = 1e-4 I), where a Riccati iteration must run to
     convergence.
     """
@@ -88,10 +138,12 @@ def kalman_gain(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
             C = rng.normal(size=(p, n))
             G = rng.normal(size=(n, n))
             W = 0.1 * G @ G.T + 0.01 * np.eye(n)
-            V = np.diag(rng.uniform(0.05, 0.5, p))
+            H = rng.normal(size=(p, p))
+            V = np.diag(rng.uniform(0.05, 0.5, p)) + 0.02 * H @ H.T
         else:
             A, C, W, V = system
-        out = fn(A.copy(), C.copy(), W.copy(), V.copy())
+        passed = {"A": A.copy(), "C": C.copy(), "W": W.copy(), "V": V.copy()}
+        out = fn(passed["A"], passed["C"], passed["W"], passed["V"])
         ok = isinstance(out, (tuple, list)) and len(out) == 2
         case(f"returns (L, P) [{label}]", ok, f"got {type(out).__name__}",
              "return a tuple (L, P)", stop=True)
@@ -104,19 +156,21 @@ def kalman_gain(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         rel = float(np.max(np.abs(res)) / max(1.0, np.max(np.abs(P))))
         case(f"P solves the filter Riccati equation [{label}]", rel < TOL,
              f"relative residual {rel:.2g}",
-             "the filter's DARE is the control DARE of the pair (A^T, C^T): transpose")
-        L_ref, P_ref = _kalman_gain(A, C, W, V)
-        e = _err(L, L_ref)
-        case(f"L = P C^T (C P C^T + V)^-1 [{label}]", e < 1e-7 * max(1, np.abs(L_ref).max()),
-             f"max error {e:.2g}",
-             "the measurement-update gain divides by the innovation covariance C P C^T + V; "
-             "it has no A in front")
+             "the filter's DARE is the control DARE of the pair (A^T, C^T): transpose; "
+             "a Riccati iteration must run until P stops changing, not a fixed count")
+        L_want, _ = _KALMAN(A, C, W, V)
+        e = _err(L, L_want)
+        case(f"L = P C^T (C P C^T + V)^-1 [{label}]",
+             e < 1e-7 * max(1, np.abs(L_want).max()), f"max error {e:.2g}",
+             "the measurement-update gain divides by the innovation covariance C P C^T + V "
+             "(all of V, a matrix when p > 1); it has no A in front")
         rho = float(np.max(np.abs(np.linalg.eigvals((np.eye(n) - L @ C) @ A))))
         case(f"error dynamics (I - L C) A stable [{label}]", rho < 1, f"spectral radius {rho:.3g}")
+        _unchanged_case(case, label, {"A": A, "C": C, "W": W, "V": V}, passed)
 
     def body(case):
         one(case, 4, 1, "n=4, p=1")
-        one(case, 6, 2, "n=6, p=2")
+        one(case, 6, 2, "n=6, p=2, full V")
         # a slow filter: a constant-velocity model with little process noise; the
         # Riccati iteration P <- A P A^T - ... + W needs ~400 steps to 1e-15 here (40 steps
         # leave a residual of 5e-4), so a loop cut short fails and one to convergence passes
@@ -130,14 +184,18 @@ def kalman_gain(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(A, B, Q, R) -> (P, K)``: the LQR cost-to-go and gain, u = -K x.
 
-    Cases: shapes; P solves the discrete Riccati equation; K = (R + B^T P B)^-1 B^T P A
-    equals koopedu's; A - B K is stable; the double integrator of the unit.
+    Cases: shapes; P solves the discrete Riccati equation (residual < 1e-8 relative);
+    K = (R + B^T P B)^-1 B^T P A equals the master's gain (1e-7 relative, seven digits
+    looser than the DARE solver on these cases); A - B K is stable; A, B, Q and R
+    unchanged; the double integrator of the unit, and an unstable n = 4, m = 2 system with
+    a full Q and a full R that is not a multiple of the identity.
     """
     rng = np.random.default_rng(seed)
 
     def one(case, A, B, Q, R, label):
         n, m = B.shape
-        out = fn(A.copy(), B.copy(), Q.copy(), R.copy())
+        passed = {"A": A.copy(), "B": B.copy(), "Q": Q.copy(), "R": R.copy()}
+        out = fn(passed["A"], passed["B"], passed["Q"], passed["R"])
         ok = isinstance(out, (tuple, list)) and len(out) == 2
         case(f"returns (P, K) [{label}]", ok, f"got {type(out).__name__}",
              "return a tuple (P, K)", stop=True)
@@ -151,15 +209,18 @@ def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case(f"P solves the discrete Riccati equation [{label}]", rel < TOL,
              f"relative residual {rel:.2g}",
              "the sampled system needs the discrete ARE (scipy.linalg.solve_discrete_are), "
-             "not the continuous one")
-        P_ref, K_ref = _terminal_weight(A, B, Q, R)
-        e = _err(K, K_ref)
-        case(f"K = (R + B^T P B)^-1 B^T P A [{label}]", e < 1e-7 * max(1, np.abs(K_ref).max()),
-             f"max error {e:.2g}", "the law is u = -K x: K itself is positive feedback's "
-             "negative; include the R + B^T P B inverse")
+             "not the continuous one; an iteration must run until P stops changing")
+        _, K_want = _TERMINAL(A, B, Q, R)
+        e = _err(K, K_want)
+        case(f"K = (R + B^T P B)^-1 B^T P A [{label}]",
+             e < 1e-7 * max(1, np.abs(K_want).max()), f"max error {e:.2g}",
+             "the law is u = -K x: K itself is positive feedback's negative; include the "
+             "(R + B^T P B)^-1, with the R given (a matrix when m > 1: np.linalg.solve, not "
+             "a division)")
         rho = float(np.max(np.abs(np.linalg.eigvals(A - B @ K))))
         case(f"A - B K stable [{label}]", rho < 1, f"spectral radius {rho:.3g}",
              "with u = -K x the closed loop is A - B K")
+        _unchanged_case(case, label, {"A": A, "B": B, "Q": Q, "R": R}, passed)
 
     def body(case):
         dt = 0.1
@@ -168,18 +229,32 @@ def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         one(case, A, B, np.diag([1.0, 0.1]), np.array([[0.1]]), "double integrator")
         A2, B2 = _random_system(rng, 4, 2)
         A2 = 1.05 * A2
-        one(case, A2, B2, np.eye(4), 0.5 * np.eye(2), "n=4, m=2")
+        G = rng.normal(size=(4, 4))
+        Q2 = 0.5 * G @ G.T + 0.1 * np.eye(4)
+        R2 = np.array([[0.6, 0.2], [0.2, 1.5]])
+        one(case, A2, B2, Q2, R2, "n=4, m=2, full Q and R")
 
     return run_check("terminal_weight", body, verbose=verbose, blocks="unit06b.terminal_weight")
 
 
+#: The double integrator's LQR cost-to-go and gain (dt = 0.1, Q = diag(1, 0.1), R = 0.1),
+#: to five digits: the terminal set of section 2 (any positive definite P will do).
+_P_DI = np.array([[9.0776, 3.1662], [3.1662, 2.7659]])
+_K_DI = np.array([[2.7623, 2.5075]])
+
+
 def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     """Check ``fn(P, K, x_max=..., u_max=...) -> c``: the largest level c such that the
-    ellipsoid x^T P x <= c keeps |x_j| <= x_max_j and |(K x)_i| <= u_max_i (inf = no bound).
+    ellipsoid x^T P x <= c keeps |x_j| <= x_max_j and |(K x)_i| <= u_max_i (inf = no bound;
+    every bound inf: c = inf).
 
     Cases: returns a number; the double integrator's terminal set (x_max = [0.2, inf],
-    u_max = 1) equals koopedu's; tight (the worst point of the ellipsoid touches a bound)
-    and inside every bound; an n = 3, m = 2 case; doubling every bound quadruples c.
+    u_max = 1) equals the master's level (1e-9 relative: P's condition number is ~10 here,
+    ~1e3 below, so c is computed to ~1e-13); tight (the worst point of the ellipsoid
+    touches a bound) and inside every bound; x_max and u_max unchanged; an n = 3, m = 2
+    case; the same with only its state bounds (u_max = inf) and only its input bounds
+    (x_max = inf), so that each kind of bound is the active one once; no bound at all
+    gives inf; doubling every bound quadruples c.
     """
     rng = np.random.default_rng(seed)
 
@@ -192,19 +267,24 @@ def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         reach = np.sqrt(c * np.einsum("ij,jk,ik->i", rows, Pinv, rows))
         return float(np.max(reach / b))
 
-    def body(case):
-        dt = 0.1
-        A = np.array([[1.0, dt], [0.0, 1.0]])
-        B = np.array([[0.5 * dt**2], [dt]])
-        P, K = _terminal_weight(A, B, np.diag([1.0, 0.1]), np.array([[0.1]]))
-        x_max, u_max = np.array([0.2, np.inf]), np.array([1.0])
+    def level(P, K, x_max, u_max) -> float:
         c = fn(P.copy(), K.copy(), x_max=x_max.copy(), u_max=u_max.copy())
+        return float(c) if np.ndim(c) == 0 else np.nan
+
+    def close(c, want) -> bool:
+        return bool(np.isfinite(c) and abs(c - want) <= 1e-9 * want)
+
+    def body(case):
+        P, K = _P_DI, _K_DI
+        x_max, u_max = np.array([0.2, np.inf]), np.array([1.0])
+        passed = {"P": P.copy(), "K": K.copy(), "x_max": x_max.copy(), "u_max": u_max.copy()}
+        c = fn(passed["P"], passed["K"], x_max=passed["x_max"], u_max=passed["u_max"])
         case("returns a number", np.ndim(c) == 0 and np.isfinite(float(c)),
              f"got {np.asarray(c).shape} {type(c).__name__}",
              "return the level c as one float; skip bounds that are inf", stop=True)
         c = float(c)
-        want = _ellipsoid_level(P, K, x_max=x_max, u_max=u_max)
-        case("the double integrator's terminal set", abs(c - want) <= 1e-9 * want,
+        want = _LEVEL(P, K, x_max=x_max, u_max=u_max)
+        case("the double integrator's terminal set", close(c, want),
              f"yours {c:.6g}, expected {want:.6g}",
              "for a bound a^T x <= b the ellipsoid reaches sqrt(c a^T P^-1 a): use P's inverse "
              "and square the bound")
@@ -212,16 +292,34 @@ def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         case("tight and inside every bound", abs(ratio - 1) < 1e-9, f"worst reach / bound {ratio:.4g}",
              "> 1: some bound is violated inside your set (did you include the input rows "
              "K x?); < 1: the set is smaller than it could be")
+        _unchanged_case(case, "x_max has an inf entry", {"P": P, "K": K, "x_max": x_max,
+                                                          "u_max": u_max}, passed)
         G = rng.normal(size=(3, 3))
         P3 = G @ G.T + 0.5 * np.eye(3)
         K3 = rng.normal(size=(2, 3))
         xm, um = rng.uniform(0.5, 2.0, 3), rng.uniform(0.5, 2.0, 2)
-        c3 = float(fn(P3.copy(), K3.copy(), x_max=xm.copy(), u_max=um.copy()))
-        w3 = _ellipsoid_level(P3, K3, x_max=xm, u_max=um)
-        case("n = 3, m = 2", abs(c3 - w3) <= 1e-9 * w3, f"yours {c3:.6g}, expected {w3:.6g}",
+        c3 = level(P3, K3, xm, um)
+        w3 = _LEVEL(P3, K3, x_max=xm, u_max=um)
+        case("n = 3, m = 2", close(c3, w3), f"yours {c3:.6g}, expected {w3:.6g}",
              "one row per state bound and one per input bound (the rows of K)")
-        c6 = float(fn(P3.copy(), K3.copy(), x_max=2 * xm, u_max=2 * um))
-        case("doubling every bound quadruples c", abs(c6 - 4 * c3) <= 1e-9 * c6,
+        none = np.full(2, np.inf)
+        c_x = level(P3, K3, xm, none)
+        w_x = _LEVEL(P3, K3, x_max=xm, u_max=none)
+        case("state bounds only (u_max = inf)", close(c_x, w_x),
+             f"yours {c_x:.6g}, expected {w_x:.6g}",
+             "the state rows are the unit vectors: a^T P^-1 a is the diagonal of P^-1; an "
+             "infinite bound is no bound (leave it out)")
+        c_u = level(P3, K3, np.full(3, np.inf), um)
+        w_u = _LEVEL(P3, K3, x_max=np.full(3, np.inf), u_max=um)
+        case("input bounds only (x_max = inf)", close(c_u, w_u),
+             f"yours {c_u:.6g}, expected {w_u:.6g}",
+             "the input rows are the rows of K: (K P^-1 K^T)_ii")
+        c_inf = level(P3, K3, np.full(3, np.inf), none)
+        case("no bound at all: c = inf", bool(np.isposinf(c_inf)), f"yours {c_inf:.6g}",
+             "with every bound infinite no level is too large: return np.inf (the minimum "
+             "over no bounds), not an error, nan or 0")
+        c6 = level(P3, K3, 2 * xm, 2 * um)
+        case("doubling every bound quadruples c", close(c6, 4 * c3),
              f"{c6:.6g} against 4 x {c3:.6g}", "c is quadratic in the bounds: b^2")
 
     return run_check("ellipsoid_level", body, verbose=verbose, blocks="unit06b.ellipsoid_level")
