@@ -66,8 +66,8 @@ def augment_disturbance(fn, *, verbose: bool = True, seed: int = 0) -> CheckRepo
 
     Cases: three arrays of the right shapes; the disturbance stays constant and acts like
     the input (a step with d gives the same z+ as a step with u = d); the measurement sees
-    z only; equal to the master's model within 1e-12 (exact block copies: only rounding of
-    the copies, none); A and B unchanged; with m = 2 the disturbance block is the
+    z only; equal to the master's model within 1e-12 (the blocks are copies of A, B, 0 and
+    I, so there is no rounding to allow for); A and B unchanged; with m = 2 the disturbance block is the
     identity (with m = 1 a block of ones is too); an integer A does not truncate B.
     """
     rng = np.random.default_rng(seed)
