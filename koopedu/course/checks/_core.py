@@ -91,8 +91,8 @@ class _Stop(Exception):
     """Raised inside a check to end it after a failed case that later cases depend on."""
 
 
-def timed(fn: Callable, *args, **kwargs) -> tuple[object, float]:
-    """``(fn(*args, **kwargs), CPU seconds it took)``.
+def timed(fn: Callable, *args) -> tuple[object, float]:
+    """``(fn(*args), CPU seconds it took)``.
 
     The CPU time of the process that runs ``fn``: this one (``time.process_time``), or,
     for the learner's function under ``koopedu grade``, the learner's process as the
@@ -106,7 +106,7 @@ def timed(fn: Callable, *args, **kwargs) -> tuple[object, float]:
     else:
         clock = time.process_time
     start = clock()
-    value = fn(*args, **kwargs)
+    value = fn(*args)
     return value, clock() - start
 
 
