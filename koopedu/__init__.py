@@ -16,6 +16,7 @@ from ._arguments import ShapeError
 from .data import Snapshots, collect, measurement_noise
 from .decomposition import DMDResult, dmd
 from .delay import delay_snapshots, hankel
+from .dmd_control import DMDcResult, dmdc
 from .eigenfunctions import koopman_eigenfunctions
 from .freerun import FreeRunErrors, free_run_errors
 from .lifting import (
@@ -65,8 +66,8 @@ __all__ = [
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
     "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
     # DMD, delay embeddings, noise and validation (unit 01b)
-    "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
-    "gridsearch", "free_run_errors", "FreeRunErrors",
+    "dmd", "DMDResult", "dmdc", "DMDcResult", "hankel", "delay_snapshots", "measurement_noise",
+    "crossval", "gridsearch", "free_run_errors", "FreeRunErrors",
     # control
     "Controller", "KoopmanMPC", "SparseMPC", "NonlinearMPC", "OffsetFreeMPC", "MPCSolution",
     "MPCFailure", "closed_loop", "Run",
