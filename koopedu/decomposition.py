@@ -29,7 +29,9 @@ de-biased variants work in the same POD coordinates, X_r = U_r^H X and Y_r = U_r
   backward map A_b = X_r Y_r^+ (an estimate of A^-1) shrinks it the other way, and
   A_tilde = (A_f A_b^-1)^(1/2) cancels the bias to first order in the noise. Each
   eigenvalue's square root takes the sign that lies nearer the forward estimate, so an
-  eigenvalue with negative real part keeps its sign (the principal matrix root would not);
+  eigenvalue with negative real part keeps its sign (the principal matrix root would not).
+  Squaring merges opposite eigenvalues, lambda_i = -lambda_j (a pair +-i|lambda|, a
+  quarter turn per step): there A_f A_b^-1 no longer tells their modes apart, use "tls";
 - ``debias="tls"``, total-least-squares DMD (Hemati, Rowley, Deem and Cattafesta 2017,
   "De-biasing the dynamic mode decomposition for applied Koopman spectral analysis of
   noisy datasets", Theor. Comput. Fluid Dyn. 31:349-368, sec. 3): X_r and Y_r are both
