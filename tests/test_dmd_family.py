@@ -1,4 +1,4 @@
-"""The DMD family (issue 17 item 6): the optimal and energy-fraction ranks, forward-backward
+"""The DMD family: the optimal and energy-fraction ranks, forward-backward
 and total-least-squares DMD against the noise bias, and DMD with control."""
 
 from __future__ import annotations
