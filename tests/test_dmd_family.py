@@ -277,3 +277,14 @@ def test_dmdc_bad_shapes():
         fit.simulate(np.zeros(3), np.zeros((1, 2)))
     with pytest.raises(ValueError, match="`U`"):
         fit.simulate(np.zeros(2), np.zeros((2, 2)))
+
+
+def test_the_dmd_exercise_blocks_dmdc_too():
+    """DMDc with a zero input is exact DMD (A = Y X^+), so while the learner's DMD is graded
+    ke.dmdc is blocked with ke.dmd."""
+    from koopedu.course.guard import ReferenceBlocked, blocked
+
+    X = np.random.default_rng(2).normal(size=(2, 6))
+    assert _match(ke.dmdc(X, 0.5 * X, np.zeros((1, 6))).dmd.eigvals, [0.5, 0.5]) < 1e-12
+    with blocked("unit01b.dmd"), pytest.raises(ReferenceBlocked):
+        ke.dmdc(X, 0.5 * X, np.zeros((1, 6)))

@@ -77,7 +77,7 @@ ANSWERS: dict[str, tuple[str, ...]] = {
                               "koopedu.KoopmanPredictor.eigenfunctions"),
     "unit01.slow_manifold_koopman": ("koopedu.SlowManifold.koopman_matrix",),
     "unit01b.cv_error": ("koopedu.crossval.cv_error",),
-    "unit01b.dmd": ("koopedu.dmd",),
+    "unit01b.dmd": ("koopedu.dmd", "koopedu.dmdc"),
     "unit01b.hankel": ("koopedu.hankel",),
     "unit02.edmd_fit": ("koopedu.edmd/normal_equations", "koopedu.edmd"),
     "unit02.free_run": ("koopedu.KoopmanPredictor.simulate",),
