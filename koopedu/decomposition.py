@@ -71,7 +71,8 @@ class DMDResult:
     eigvals : array, shape (r,), complex
         DMD eigenvalues lambda_i (discrete time, one sample), sorted by decreasing modulus.
     modes : array, shape (n, r), complex
-        Exact DMD modes Phi (columns, unit 2-norm).
+        DMD modes Phi (columns, unit 2-norm): the exact modes Y V_r S_r^-1 W of
+        ``debias=None``, the projected modes U_r W of ``debias="fb"`` and ``"tls"``.
     rank : int
         r, the number of singular values kept.
     singular_values : array, shape (min(n, K),)

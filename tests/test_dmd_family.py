@@ -288,3 +288,19 @@ def test_the_dmd_exercise_blocks_dmdc_too():
     assert _match(ke.dmdc(X, 0.5 * X, np.zeros((1, 6))).dmd.eigvals, [0.5, 0.5]) < 1e-12
     with blocked("unit01b.dmd"), pytest.raises(ReferenceBlocked):
         ke.dmdc(X, 0.5 * X, np.zeros((1, 6)))
+
+
+def test_dmd_at_scale_with_the_optimal_rank_and_de_biasing():
+    """A field of 2,000 points from three travelling waves, 60 snapshots and noise: the thin
+    SVD keeps it small, the optimal rank finds the 6 (real) modes, and every variant finds
+    the 6 eigenvalues."""
+    x = np.linspace(0, 2 * np.pi, 2000)[:, None]
+    t = np.arange(61)[None, :]
+    waves = [(1, 0.2, 0.99), (2, 0.5, 0.97), (3, 1.1, 0.95)]          # wavenumber, turn, decay
+    F = sum(r**t * np.cos(k * x - w * t) for k, w, r in waves)
+    F = F + 1e-3 * np.random.default_rng(10).normal(size=F.shape)
+    lam = np.concatenate([[r * np.exp(1j * w), r * np.exp(-1j * w)] for _, w, r in waves])
+    for debias in (None, "fb", "tls"):
+        res = ke.dmd(F[:, :-1], F[:, 1:], rank="optimal", debias=debias)
+        assert res.rank == 6 and res.modes.shape == (2000, 6)
+        assert _match(res.eigvals, lam) < 1e-4
