@@ -26,6 +26,7 @@ import pytest
 
 import koopedu as ke
 from koopedu.decomposition import DMDResult
+from koopedu.dmd_control import DMDcResult
 from koopedu.estimation import KalmanFilter
 from koopedu.freerun import FreeRunErrors
 from koopedu.landing import (
@@ -296,6 +297,13 @@ def _dmd_result():
     return res, [eigvals, modes, sv], lambda o: o.predict([1.0, 0.5], 4)
 
 
+def _dmdc_result():
+    A, B = np.array([[0.9, 0.2], [0.0, 0.5]]), np.array([[0.0], [1.0]])
+    sv = np.array([3.0, 2.0, 1.0])
+    res = DMDcResult(A=A, B=B, dmd=_dmd_result()[0], rank=3, singular_values=sv)
+    return res, [A, B, sv], lambda o: o.simulate([1.0, 0.5], [[1.0, 0.0, -1.0]])
+
+
 def _free_run_errors():
     rmse_, rrmse_ = np.array([[0.1, np.inf], [0.2, np.inf]]), np.array([3.0, np.inf])
     X_true, X_pred = np.zeros((2, 2, 3)), np.ones((2, 2, 3))
@@ -487,6 +495,7 @@ CASES = {
     "NonlinearMPC": _nonlinear_mpc,
     "TrackingProblem": _tracking_problem,
     "DMDResult": _dmd_result,
+    "DMDcResult": _dmdc_result,
     "FreeRunErrors": _free_run_errors,
     "KalmanFilter": _kalman_filter,
     "RBFLift": _rbf,
