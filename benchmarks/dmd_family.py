@@ -28,6 +28,12 @@ It is no dependency of koopedu or of its tests.
    coordinates and multiplies it with the forward one in X's, which agree only when the
    two bases nearly coincide (as on the test_dmd trajectory, where the two fb estimates
    differ by 2e-5 to 7e-5).
+5. Forward-backward on a fast oscillator: x+ = R(2.5) x (a rotation by 2.5 rad per step,
+   eigenvalues e^(+-2.5i) with negative real part), otherwise as in 1 at sigma = 0.05:
+   the mean bias of |lambda| - 1 and the largest angle error over the seeds. koopedu takes
+   each eigenvalue's square root on the branch of the forward estimate; the principal
+   matrix root (scipy.linalg.sqrtm, PyDMD's FbDMD) returns -lambda = e^(-+0.64i), each
+   angle off by pi (1.9 rad between the sorted angles, the table's measure).
 """
 
 from __future__ import annotations
@@ -149,6 +155,29 @@ def fb_basis_row() -> str:
     return f"| {ours:.1e} | {theirs} |"
 
 
+def fast_oscillator_rows() -> list[str]:
+    th = 2.5
+    R = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    X = np.zeros((2, 100))
+    X[:, 0] = [0.5, 1.0]
+    for k in range(1, 100):
+        X[:, k] = R @ X[:, k - 1]
+    fits = {"koopedu exact DMD": lambda D: ke.dmd(D[:, :-1], D[:, 1:]).eigvals,
+            "koopedu fb": lambda D: ke.dmd(D[:, :-1], D[:, 1:], debias="fb").eigvals,
+            "koopedu tls": lambda D: ke.dmd(D[:, :-1], D[:, 1:], debias="tls").eigvals}
+    if pydmd is not None:
+        fits["PyDMD FbDMD"] = lambda D: pydmd.FbDMD(svd_rank=-1).fit(D).eigs
+    rows = []
+    for label, fit in fits.items():
+        bias, angle = [], 0.0
+        for seed in SEEDS:
+            lam = fit(X + 0.05 * np.random.default_rng(seed).normal(size=X.shape))
+            bias.append(np.mean(np.abs(lam) - 1))
+            angle = max(angle, float(np.max(np.abs(np.sort(np.angle(lam)) - [-th, th]))))
+        rows.append(f"| {label} | {np.mean(bias):.2e} | {angle:.1e} |")
+    return rows
+
+
 def main() -> str:
     version = importlib.metadata.version("pydmd") if pydmd is not None else "not installed"
     lines = [
@@ -181,6 +210,12 @@ def main() -> str:
         "| koopedu: eigenvalue error | PyDMD FbDMD: eigenvalue error |",
         "|---|---|",
         fb_basis_row(),
+        "",
+        "## A fast oscillator (2.5 rad per step), sigma = 0.05, 20 seeds",
+        "",
+        "| method | mean of abs(lambda) - 1 | largest angle error (rad) |",
+        "|---|---|---|",
+        *fast_oscillator_rows(),
         "",
     ]
     text = "\n".join(lines)

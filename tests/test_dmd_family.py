@@ -113,6 +113,27 @@ def test_debiased_dmd_cuts_the_noise_bias_tenfold(sigma, debias):
     assert abs(_mean_bias(sigma, debias)) * 10 <= abs(plain)
 
 
+def test_forward_backward_keeps_the_turn_of_a_fast_noisy_oscillator():
+    """An oscillator turning 2.5 rad per step (eigenvalues e^(+-2.5i), negative real part)
+    under noise 0.05: the square root takes the branch of the forward estimate, so the
+    angles are right (the principal matrix root would give e^(-+0.64i), off by pi), and
+    the bias of |lambda| drops at least 10x."""
+    th = 2.5
+    A = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    X = np.zeros((2, 100))
+    X[:, 0] = [0.5, 1.0]
+    for k in range(1, 100):
+        X[:, k] = A @ X[:, k - 1]
+    plain, fb = [], []
+    for seed in range(20):
+        D = X + 0.05 * np.random.default_rng(seed).normal(size=X.shape)
+        lam = ke.dmd(D[:, :-1], D[:, 1:], debias="fb").eigvals
+        assert np.max(np.abs(np.sort(np.angle(lam)) - [-th, th])) < 0.01
+        fb.append(np.mean(np.abs(lam) - 1))
+        plain.append(np.mean(np.abs(ke.dmd(D[:, :-1], D[:, 1:]).eigvals) - 1))
+    assert abs(np.mean(fb)) * 10 <= abs(np.mean(plain))
+
+
 def _linear_system_data(seed, pairs, reals, n_snapshots, dtype=float):
     """Snapshot pairs (X, A X) of a real A = T D T^-1 whose D holds a rotation block
     m [[cos a, -sin a], [sin a, cos a]] (eigenvalues m e^(+-ia)) for each (m, a) of
