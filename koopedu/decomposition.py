@@ -20,12 +20,12 @@ The rank r is the numerical rank, a given int, an energy fraction or Gavish and 
 (2014) optimal hard threshold (:mod:`koopedu._rank`).
 
 Noise on X biases exact DMD: least squares attributes the noise on X to the map, and the
-eigenvalues shrink towards 0 (Dawson, Hemati, Williams and Rowley 2016, sec. 2). Two
+eigenvalues shrink towards 0 (Dawson, Hemati, Williams and Rowley 2016). Two
 de-biased variants work in the same POD coordinates, X_r = U_r^H X and Y_r = U_r^H Y (r, K):
 
 - ``debias="fb"``, forward-backward DMD (Dawson et al. 2016, "Characterizing and
   correcting for the effect of sensor noise in the dynamic mode decomposition", Exp.
-  Fluids 57:42, sec. 3.2): the forward map A_f = Y_r X_r^+ shrinks the spectrum, the
+  Fluids 57:42): the forward map A_f = Y_r X_r^+ shrinks the spectrum, the
   backward map A_b = X_r Y_r^+ (an estimate of A^-1) shrinks it the other way, and
   A_tilde = (A_f A_b^-1)^(1/2) cancels the bias to first order in the noise. Each
   eigenvalue's square root takes the sign that lies nearer the forward estimate, so an
@@ -34,7 +34,7 @@ de-biased variants work in the same POD coordinates, X_r = U_r^H X and Y_r = U_r
   quarter turn per step): there A_f A_b^-1 no longer tells their modes apart, use "tls";
 - ``debias="tls"``, total-least-squares DMD (Hemati, Rowley, Deem and Cattafesta 2017,
   "De-biasing the dynamic mode decomposition for applied Koopman spectral analysis of
-  noisy datasets", Theor. Comput. Fluid Dyn. 31:349-368, sec. 3): X_r and Y_r are both
+  noisy datasets", Theor. Comput. Fluid Dyn. 31:349-368): X_r and Y_r are both
   treated as noisy; with the r leading left singular vectors [U_11; U_21] (each r x r) of
   the stacked (2r, K) matrix [X_r; Y_r], A_tilde = U_21 U_11^-1 (Golub and Van Loan's
   total least squares).
@@ -200,7 +200,7 @@ def dmd(X, Y, *, rank: int | float | str | None = None, tol: float = 1e-10,
 
 def _forward_backward(A_f: np.ndarray, Xr: np.ndarray, Yr: np.ndarray):
     """Eigenvalues and eigenvectors (r,), (r, r) of (A_f A_b^-1)^(1/2), A_b = Xr Yr^+
-    (Dawson et al. 2016, sec. 3.2), in the POD coordinates Xr, Yr (r, K)."""
+    (Dawson et al. 2016), in the POD coordinates Xr, Yr (r, K)."""
     A_b = Xr @ np.linalg.pinv(Yr)                       # backward map, ~ A^-1
     s_b = np.linalg.svd(A_b, compute_uv=False)
     if s_b[-1] <= 1e-12 * s_b[0]:
@@ -215,8 +215,9 @@ def _forward_backward(A_f: np.ndarray, Xr: np.ndarray, Yr: np.ndarray):
 
 def _total_least_squares(Xr: np.ndarray, Yr: np.ndarray) -> np.ndarray:
     """A_tilde = U_21 U_11^-1 (r, r), the total-least-squares fit of Yr ~ A Xr (Hemati et
-    al. 2017, sec. 3; Golub and Van Loan 2013, sec. 6.3), from the r leading left singular
-    vectors of [Xr; Yr] (2r, K)."""
+    al. 2017; Golub and Van Loan, Matrix Computations, total least squares), from the r
+    leading left singular vectors of [Xr; Yr] (2r, K): the columns [x; y] lie on their
+    span, x = U_11 c and y = U_21 c."""
     r = Xr.shape[0]
     Q = np.linalg.svd(np.vstack([Xr, Yr]), full_matrices=False)[0][:, :r]
     U11, U21 = Q[:r], Q[r:]

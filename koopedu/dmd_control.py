@@ -1,5 +1,5 @@
 """DMD with control (Proctor, Brunton and Kutz 2016, "Dynamic mode decomposition with
-control", SIAM J. Appl. Dyn. Syst. 15(1):142-161, sec. 3.3, B unknown).
+control", SIAM J. Appl. Dyn. Syst. 15(1):142-161, the case of an unknown B).
 
 From snapshot triples y_j = A x_j + B u_j (states x_j, successors y_j, inputs u_j as
 columns), DMDc fits G = [A B] = Y Omega^+ with Omega = [X; U] by the thin SVD of Omega:
@@ -82,7 +82,7 @@ class DMDcResult:
 def dmdc(X, Y, U, *, rank: int | float | str | None = None,
          output_rank: int | float | str | None = None, tol: float = 1e-10) -> DMDcResult:
     """DMD with control: A and B of y_j = A x_j + B u_j, and the DMD of A (Proctor,
-    Brunton and Kutz 2016, sec. 3.3).
+    Brunton and Kutz 2016).
 
     Parameters
     ----------
