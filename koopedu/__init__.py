@@ -11,8 +11,9 @@ release, grading, book) is :mod:`koopedu.course`, which the library never import
 
 import importlib
 
-from . import belief, crossval, estimation, gridsearch, landing, mpc, signals, systems
+from . import belief, bilinear, crossval, estimation, gridsearch, landing, mpc, signals, systems
 from ._arguments import ShapeError
+from .bilinear import BilinearPredictor
 from .data import Snapshots, collect, measurement_noise
 from .decomposition import DMDResult, dmd
 from .delay import delay_snapshots, hankel
@@ -32,6 +33,7 @@ from .linearization import local_linearization
 from .loop import Run, closed_loop
 from .metrics import rmse, rrmse
 from .mpc import (
+    BilinearMPC,
     Controller,
     KoopmanMPC,
     MPCFailure,
@@ -64,12 +66,14 @@ __all__ = [
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
     "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
+    # bilinear lifts: z+ = A z + B u + sum_j u_j H_j z
+    "bilinear", "BilinearPredictor",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
     "gridsearch", "free_run_errors", "FreeRunErrors",
     # control
-    "Controller", "KoopmanMPC", "SparseMPC", "NonlinearMPC", "OffsetFreeMPC", "MPCSolution",
-    "MPCFailure", "closed_loop", "Run",
+    "Controller", "KoopmanMPC", "SparseMPC", "BilinearMPC", "NonlinearMPC", "OffsetFreeMPC",
+    "MPCSolution", "MPCFailure", "closed_loop", "Run",
     # errors
     "ShapeError",
 ]

@@ -119,8 +119,8 @@ def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarra
     return G, V
 
 
-def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float = 0.05
-         ) -> KoopmanPredictor:
+def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float = 0.05,
+         bilinear: bool = False) -> KoopmanPredictor:
     """Fit a Koopman predictor by EDMD with control, via the normal equations (2.37)-(2.38).
 
     G and V come from :func:`normal_equations`; [A B] (G + ridge I) = V is solved by a
@@ -141,6 +141,10 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     spectral_tol : float
         Warn (:class:`SpectralWarning`) if the spectral radius of A exceeds 1 + spectral_tol
         (a finite number >= 0).
+    bilinear : bool
+        Fit the bilinear model z+ = A z + B u + sum_j u_j H_j z instead and return a
+        :class:`koopedu.bilinear.BilinearPredictor` (:func:`koopedu.bilinear.bilinear_edmd`:
+        the same least squares and ridge on the regressors [z; u; u_1 z; ...; u_m z]).
 
     Returns
     -------
@@ -168,6 +172,12 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     >>> bool(np.allclose(model.A, A) and np.allclose(model.B, B))
     True
     """
+    if not isinstance(bilinear, bool):
+        raise TypeError(f"`bilinear` must be True or False, got {type(bilinear).__name__}")
+    if bilinear:
+        from .bilinear import bilinear_edmd
+
+        return bilinear_edmd(data, lift, ridge, spectral_tol=spectral_tol)
     if not isinstance(data, Snapshots):
         raise ValueError(f"`data` must be Snapshots (see koopedu.collect), got {type(data).__name__}")
     if not isinstance(lift, Lift):
