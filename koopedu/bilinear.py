@@ -71,7 +71,8 @@ def bilinear_normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, 
 
     W = [psi(X); U; u_1 psi(X); ...; u_m psi(X)] and Z+ = psi(Y), lifted
     :data:`BLOCK_COLUMNS` columns at a time, so memory is O((m N)^2 + m N BLOCK_COLUMNS)
-    whatever K is.
+    whatever K is; for whole trajectories (as :func:`koopedu.collect` makes them) each
+    state is lifted once, as in :func:`koopedu.regression.normal_equations`.
 
     Parameters
     ----------
@@ -85,10 +86,24 @@ def bilinear_normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, 
     G : array, shape (N + m + m N, N + m + m N)
     V : array, shape (N, N + m + m N)
     """
+    from .regression import _whole_trajectories
+
     N, m, K = lift.n_lift, data.n_inputs, data.n_samples
     n_w = N + m + m * N
     G = np.zeros((n_w, n_w))
     V = np.zeros((N, n_w))
+    S = _whole_trajectories(data)
+    if S is not None:                      # whole trajectories: each state lifted once
+        n, n_traj, T1 = S.shape
+        per = max(1, BLOCK_COLUMNS // T1)
+        Ut = data.U.reshape(m, n_traj, T1 - 1)
+        for k0 in range(0, n_traj, per):
+            k1 = min(k0 + per, n_traj)
+            Zs = lift(S[:, k0:k1].reshape(n, -1)).reshape(N, k1 - k0, T1)
+            Wb = _regressors(Zs[:, :, :-1].reshape(N, -1), Ut[:, k0:k1].reshape(m, -1))
+            G += Wb @ Wb.T
+            V += Zs[:, :, 1:].reshape(N, -1) @ Wb.T
+        return G / K, V / K
     for start in range(0, K, BLOCK_COLUMNS):
         stop = min(start + BLOCK_COLUMNS, K)
         Wb = _regressors(lift(data.X[:, start:stop]), data.U[:, start:stop])

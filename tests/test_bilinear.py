@@ -338,3 +338,17 @@ def test_the_controller_rejects_a_wrong_state_and_reference():
         mpc.control(np.zeros(3), [0.5])
     with pytest.raises(ValueError, match="`y_ref`"):
         mpc.control(np.zeros(2), np.zeros((2, 6)))
+
+
+def test_the_normal_equations_of_trajectories_equal_those_of_loose_snapshots():
+    """Whole trajectories lift each state once; the same numbers as the columns taken one
+    by one (Snapshots without n_traj)."""
+    A, B, H = random_bilinear(9)
+    data = bilinear_data(A, B, H, n_traj=4, n_steps=6)
+    assert data.n_traj == 4
+    loose = ke.Snapshots(data.X, data.Y, data.U, dt=DT)
+    lift = ke.RBFLift(np.random.default_rng(0).uniform(-1, 1, (3, 5)), kind="thin_plate")
+    G1, V1 = bilinear_normal_equations(data, lift)
+    G2, V2 = bilinear_normal_equations(loose, lift)
+    assert np.allclose(G1, G2, rtol=1e-13, atol=1e-15) and np.allclose(V1, V2, rtol=1e-13,
+                                                                        atol=1e-15)
