@@ -9,16 +9,22 @@ Run:  python benchmarks/bilinear.py                 (several minutes on 2 idle c
 Setting (the course's, units 03-06): ``koopedu.course.experiments.pendulum_data(seed)``,
 20 trajectories of 1000 steps at dt = 0.01 s from the hanging rest state under random
 sinusoids (|u| < 1); the lift is the state plus 100 inverse-quadratic RBFs (eps = 1,
-centres drawn from the data with the same seed), N = 104. Each model gets its own ridge,
-the one of {1e-8, 1e-7, ..., 1e-3} with the least free-run rRMSE (3.2) on a validation
-set (``pendulum_test_set(50, 300, seed=100 + seed)``); the scores below are on the test
-set ``pendulum_test_set(100, 300, seed=1)`` (3 s square waves of amplitude 0.5, Table 3.3).
+centres drawn from the data with the same seed), N = 104. The normal equations of
+``ke.edmd`` (:func:`koopedu.regression.normal_equations`) and of the bilinear fit
+(:func:`koopedu.bilinear.bilinear_normal_equations`) are formed once and solved for each
+ridge in {1e-8, 1e-7, ..., 1e-3}, as the two fits do; each model is scored at the course's
+ridge (1e-8, ``pendulum_model``'s default) and at its validated ridge, the one with the
+least free-run rRMSE (3.2) on a validation set (``pendulum_test_set(50, 300,
+seed=100 + seed)``). Free-run scores are on the test set ``pendulum_test_set(100, 300,
+seed=1)`` (3 s square waves of amplitude 0.5, Table 3.3).
 
 Closed loop: the thesis's task of units 05-06, the cart position tracks the unit step
 (``ke.signals.step_reference``), Q = 120, R = 0.01, |u| <= 1, soft |x| <= 0.8, full
 feedback (Algorithm 1), on the true plant, for ``--steps`` steps at each horizon in
 ``--horizons``. Time per step is the median of the controller's time per step
-(lift and solve; the bilinear MPC's includes its condensing, redone every step).
+(lift and solve; the bilinear MPC's includes its condensing, redone every step, O(Np^2 N^2)),
+with one BLAS thread (set before numpy is imported, unless the environment sets it: on a
+shared machine threaded BLAS on the bilinear MPC's many small products was 10x slower).
 
 Prints a table per seed and the means; writes benchmarks/results/bilinear.md.
 """
@@ -27,18 +33,26 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
-import time
-from pathlib import Path
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")      # before numpy: one BLAS thread (see the docstring)
 
-import koopedu as ke
-from koopedu.course import experiments as ex
+import platform  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import scipy.linalg  # noqa: E402
+
+import koopedu as ke  # noqa: E402
+from koopedu.bilinear import bilinear_normal_equations  # noqa: E402
+from koopedu.course import experiments as ex  # noqa: E402
+from koopedu.regression import normal_equations  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results" / "bilinear.md"
 RIDGES = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3)
 DT = 0.01
+COURSE_RIDGE = 1e-8                       # the course's pendulum_model default
 MPC = dict(Q=120.0, R=0.01, u_min=-1.0, u_max=1.0, y_min=-0.8, y_max=0.8, output=[0])
 
 
@@ -51,27 +65,36 @@ def rrmse(model, x0s, Us, X_true) -> float:
         return float(100.0 * np.linalg.norm(X - X_true) / np.linalg.norm(X_true))
 
 
+def solve_ridges(G, V, ridges):
+    """[A B (H)] for each ridge from the normal equations G, V: the Cholesky solve of
+    :func:`koopedu.edmd` and :func:`koopedu.bilinear.bilinear_edmd`, the lifting and the
+    products done once for all ridges."""
+    out = {}
+    for ridge in ridges:
+        Greg = G + ridge * np.eye(G.shape[0])
+        out[ridge] = scipy.linalg.cho_solve(scipy.linalg.cho_factor(Greg), V.T).T
+    return out
+
+
 def fit_both(seed: int, n_val: int):
-    """The linear and bilinear models of one seed, each with its validated ridge."""
+    """The linear and bilinear models of one seed at every ridge, and the validated ridge
+    of each (the least free-run rRMSE on the validation set)."""
     plant = ke.CartPendulum()
     data = ex.pendulum_data(seed=seed)
     lift = ke.RBFLift.from_data(data.X, 100, "inverse_quadratic", eps=1.0, seed=seed)
+    N, C = lift.n_lift, lift.state_matrix()
     x0v, Uv = ex.pendulum_test_set(n_val, n_steps=300, seed=100 + seed)
     Xv = plant.simulate(x0v, Uv, DT)
-    best = {}
-    import warnings
-
-    for name, bilinear in (("linear", False), ("bilinear", True)):
-        scores = []
-        for ridge in RIDGES:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ke.SpectralWarning)
-                t0 = time.perf_counter()
-                model = ke.edmd(data, lift, ridge=ridge, bilinear=bilinear)
-                fit_time = time.perf_counter() - t0
-            scores.append((rrmse(model, x0v, Uv, Xv), ridge, model, fit_time))
-        best[name] = min(scores, key=lambda s: s[0])
-    return best
+    models = {"linear": {}, "bilinear": {}}
+    for ridge, M in solve_ridges(*normal_equations(data, lift), RIDGES).items():
+        models["linear"][ridge] = ke.KoopmanPredictor(M[:, :N], M[:, N:], C, lift, dt=DT)
+    for ridge, M in solve_ridges(*bilinear_normal_equations(data, lift), RIDGES).items():
+        H = M[:, N + 1:].reshape(N, 1, N).transpose(1, 0, 2)
+        models["bilinear"][ridge] = ke.BilinearPredictor(M[:, :N], M[:, N:N + 1], H, C, lift,
+                                                         dt=DT)
+    validated = {name: min(RIDGES, key=lambda r: rrmse(models[name][r], x0v, Uv, Xv))
+                 for name in models}
+    return models, validated
 
 
 def closed_loop_scores(model, bilinear: bool, horizon: int, n_steps: int):
@@ -85,42 +108,48 @@ def closed_loop_scores(model, bilinear: bool, horizon: int, n_steps: int):
 
 
 def run_seed(seed: int, horizons, n_steps: int, n_val: int, n_test: int) -> list[dict]:
-    best = fit_both(seed, n_val)
+    models, validated = fit_both(seed, n_val)
     plant = ke.CartPendulum()
     x0s, Us = ex.pendulum_test_set(n_test, n_steps=300, seed=1)
     Xt = plant.simulate(x0s, Us, DT)
     rows = []
     for name in ("linear", "bilinear"):
-        _, ridge, model, fit_time = best[name]
-        with np.errstate(over="ignore", invalid="ignore"):
-            X = model.simulate(x0s, Us)
-        err = np.sqrt(np.mean((X - Xt) ** 2, axis=2)).mean(axis=1)          # (3.1), per state
-        row = dict(seed=seed, model=name, ridge=ridge, fit_s=fit_time,
-                   rrmse=rrmse(model, x0s, Us, Xt), rmse_x=float(err[0]),
-                   rmse_theta=float(err[2]))
-        for Np in horizons:
-            row[Np] = closed_loop_scores(model, name == "bilinear", Np, n_steps)
-        rows.append(row)
+        for ridge in sorted({COURSE_RIDGE, validated[name]}):
+            model = models[name][ridge]
+            with np.errstate(over="ignore", invalid="ignore"):
+                X = model.simulate(x0s, Us)
+                err = np.sqrt(np.mean((X - Xt) ** 2, axis=2)).mean(axis=1)   # (3.1)
+            row = dict(seed=seed, model=name, ridge=ridge,
+                       why="validated" if ridge == validated[name] else "course",
+                       rrmse=rrmse(model, x0s, Us, Xt), rmse_x=float(err[0]),
+                       rmse_theta=float(err[2]))
+            for Np in horizons:
+                row[Np] = closed_loop_scores(model, name == "bilinear", Np, n_steps)
+            rows.append(row)
+            print(row, flush=True)
     return rows
 
 
 def table(rows, horizons, n_steps) -> str:
-    head = ("| seed | model | ridge | free-run rRMSE (3.2), % | RMSE x, m | RMSE theta, rad | "
+    head = ("| seed | model | ridge (chosen by) | free-run rRMSE (3.2), % | RMSE x, m | RMSE theta, rad | "
             + " | ".join(f"Np={Np}: RMSE x, m | max |x| - 0.8, m | ms/step" for Np in horizons)
             + " |")
     sep = "|" + "---|" * (6 + 3 * len(horizons))
     lines = [head, sep]
     for r in rows:
-        cells = [str(r["seed"]), r["model"], f"{r['ridge']:g}", f"{r['rrmse']:.2f}",
+        cells = [str(r["seed"]), r["model"], f"{r['ridge']:g} ({r['why']})", f"{r['rrmse']:.2f}",
                  f"{r['rmse_x']:.4f}", f"{r['rmse_theta']:.4f}"]
         for Np in horizons:
             c = r[Np]
             cells += [f"{c['rmse']:.4f}" + ("" if c["ok"] else " (failed steps)"),
                       f"{c['over']:.3f}", f"{c['ms']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
-    for name in ("linear", "bilinear"):
-        sub = [r for r in rows if r["model"] == name]
-        cells = ["mean", name, "", f"{np.mean([r['rrmse'] for r in sub]):.2f}",
+    for name, why in [("linear", "course"), ("linear", "validated"), ("bilinear", "course"),
+                      ("bilinear", "validated")]:
+        sub = [r for r in rows if r["model"] == name and r["why"] == why]
+        if len(rows) <= 4 or not sub:
+            continue
+        cells = ["mean", name, why, f"{np.mean([r['rrmse'] for r in sub]):.2f}",
                  f"{np.mean([r['rmse_x'] for r in sub]):.4f}",
                  f"{np.mean([r['rmse_theta'] for r in sub]):.4f}"]
         for Np in horizons:

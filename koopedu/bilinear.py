@@ -183,7 +183,7 @@ def bilinear_edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *,
     except np.linalg.LinAlgError:                           # not positive definite
         M = V @ np.linalg.pinv(Greg)                        # minimum-norm solution
     A, B = M[:, :N], M[:, N:N + m]
-    H = M[:, N + m:].reshape(N, m, N).transpose(1, 0, 2)    # H[j] multiplies u_j z
+    H = np.ascontiguousarray(M[:, N + m:].reshape(N, m, N).transpose(1, 0, 2))  # H[j]: u_j z
     C = lift.state_matrix()
     if C is None:
         C = np.linalg.lstsq(lift(data.X).T, data.X.T, rcond=None)[0].T
@@ -231,7 +231,7 @@ class BilinearPredictor:
         put = object.__setattr__
         A = frozen(self.A, "A", ndim=2)
         B = frozen(self.B, "B", ndim=2)
-        H = frozen(self.H, "H", ndim=3)
+        H = frozen(np.ascontiguousarray(as_array(self.H, "H", ndim=3)), "H")
         C = frozen(self.C, "C", ndim=2)
         N = A.shape[0]
         if A.shape != (N, N):
@@ -303,7 +303,8 @@ class BilinearPredictor:
         """z+ = A z + B u + sum_j u_j H_j z for z (N,) or (N, K) and u (m,) or (m, K)."""
         z = np.asarray(z, float)
         u = np.asarray(u, float)
-        Hz = np.tensordot(self.H, z, axes=(2, 0))           # (m, N) or (m, N, K)
+        m, N = self.n_inputs, self.n_lift
+        Hz = (self.H.reshape(m * N, N) @ z).reshape((m, N) + z.shape[1:])   # H_j z
         return self.A @ z + self.B @ u + np.einsum("j...,jn...->n...", u, Hz)
 
     def simulate(self, x0, U) -> np.ndarray:

@@ -127,7 +127,8 @@ class BilinearMPC(LinearMPC):
         if Hb.shape != (self.m, self.N, self.N):
             raise ShapeError(f"`model.H` must have shape (m, N, N) = ({self.m}, {self.N}, "
                              f"{self.N}), found {Hb.shape}")
-        self.H_bilinear = frozen(Hb, "model.H")
+        self.H_bilinear = frozen(np.ascontiguousarray(Hb), "model.H")
+        self._Hs = self.H_bilinear.reshape(self.m * self.N, self.N)      # [H_1; ...; H_m]
         self.iterations = check_int(iterations, "iterations", minimum=1)
         self.tol = check_nonnegative(tol, "tol")
         self.solver_options = check_options_dict(solver_options)
@@ -147,7 +148,7 @@ class BilinearMPC(LinearMPC):
     def predict_state(self, z, u) -> np.ndarray:
         """The bilinear step A z + B u + sum_j u_j H_j z (the open-loop modes, 3.5-3.6)."""
         u = np.atleast_1d(np.asarray(u, float))
-        return self.A @ z + self.B @ u + np.tensordot(u, self.H_bilinear, axes=(0, 0)) @ z
+        return self.A @ z + self.B @ u + u @ (self._Hs @ z).reshape(self.m, self.N)
 
     def _rollout(self, z0, U) -> np.ndarray:
         """Lifted states z_0 ... z_Np of the bilinear model under U (m, Np), shape (Np+1, N)."""
@@ -189,8 +190,8 @@ class BilinearMPC(LinearMPC):
         Np, N, m = self.horizon, self.N, self.m
         Hb = self.H_bilinear
         Zbar = self._rollout(z0, Ubar)                                   # (Np+1, N)
-        Ak = self.A[None] + np.einsum("jk,jab->kab", Ubar, Hb)           # (Np, N, N)
-        HZ = np.einsum("jab,kb->kaj", Hb, Zbar[:Np])                     # (Np, N, m)
+        Ak = self.A[None] + (Ubar.T @ Hb.reshape(m, N * N)).reshape(Np, N, N)  # (Np, N, N)
+        HZ = (Zbar[:Np] @ self._Hs.T).reshape(Np, m, N).transpose(0, 2, 1)  # (Np, N, m)
         Bk = self.B[None] + HZ
         ck = -np.einsum("kaj,jk->ka", HZ, Ubar)                          # (Np, N)
         r = self._Crows.shape[0]
