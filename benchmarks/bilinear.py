@@ -1,5 +1,5 @@
-"""Linear against bilinear Koopman predictors and controllers on the cart-pendulum (issue 17
-item 3): the same lift, the same data, z+ = A z + B u (``ke.edmd``) against
+"""Linear against bilinear Koopman predictors and controllers on the cart-pendulum: the
+same lift, the same data, z+ = A z + B u (``ke.edmd``) against
 z+ = A z + B u + u H z (``ke.edmd(..., bilinear=True)``), KoopmanMPC against BilinearMPC
 (one QP per step, linearized along the shifted previous plan).
 

@@ -259,7 +259,8 @@ class BilinearPredictor:
         put(self, "B", B)
         put(self, "H", H)
         put(self, "C", C)
-        put(self, "info", dict(self.info))
+        put(self, "info", {key: frozen(v, f"info[{key!r}]", finite=False, dtype=None)
+                           if isinstance(v, np.ndarray) else v for key, v in self.info.items()})
 
     @property
     def n_lift(self) -> int:

@@ -1,4 +1,4 @@
-"""Bilinear lifts (issue 17 item 3): the fit z+ = A z + B u + sum_j u_j H_j z
+"""Bilinear lifts: the fit z+ = A z + B u + sum_j u_j H_j z
 (koopedu.bilinear, ke.edmd(..., bilinear=True)) and its MPC, one QP per step
 (koopedu.mpc.bilinear)."""
 

@@ -82,7 +82,7 @@ RECORDS = {
 #: Each maps to the array attributes that are its state instead (the latest step's
 #: estimate and target, rebuilt every step), which stay writable.
 OFFSET_FREE_STATE = ("d_hat", "z_s", "u_s", "y_s")
-READ_ONLY = {"KoopmanMPC": (), "SparseMPC": (), "NonlinearMPC": (),
+READ_ONLY = {"KoopmanMPC": (), "SparseMPC": (), "NonlinearMPC": (), "BilinearMPC": (),
              "OffsetFreeMPC": OFFSET_FREE_STATE, "KoopmanLandingMPC": ("bias",)}
 
 #: Public classes of the core that are not covered here yet, and why.
@@ -185,6 +185,18 @@ def _predictor():
     pred = ke.KoopmanPredictor(A, B, C, lift, dt=0.1, info={"x0": x0, "ridge": 0.0})
     U = np.array([[1.0, 0.5, -0.5]])
     return pred, [A, B, C, x0], lambda o: o.simulate([1.0, 0.0], U)
+
+
+def _bilinear_predictor():
+    lift = IdentityLift(2)
+    A = np.array([[0.9, 0.1], [-0.1, 0.9]])
+    B = np.array([[0.0], [0.1]])
+    H = np.array([[[0.0, 0.0], [0.2, 0.0]]])
+    C = np.eye(2)
+    x0 = np.array([0.2, -0.1])
+    pred = ke.BilinearPredictor(A, B, H, C, lift, dt=0.1, info={"x0": x0})
+    U = np.array([[1.0, 0.5, -0.5]])
+    return pred, [A, B, H, C, x0], lambda o: o.simulate([1.0, 0.0], U)
 
 
 def _snapshots():
@@ -339,6 +351,15 @@ def _koopman_mpc():
         _controller_outputs
 
 
+def _bilinear_mpc():
+    model, given = _linear_model()
+    model.H = np.array([[[0.0, 0.0], [0.3, 0.0]]])
+    kw = _problem_arrays()
+    mpc = ke.BilinearMPC(model, 5, **kw)
+    return mpc, given + [model.H] + [v for v in kw.values() if isinstance(v, np.ndarray)], \
+        _controller_outputs
+
+
 def _sparse_mpc():
     model, given = _linear_model()
     kw = _problem_arrays()
@@ -483,6 +504,7 @@ CASES = {
     "CampaignResult": _campaign_result,
     "KoopmanMPC": _koopman_mpc,
     "SparseMPC": _sparse_mpc,
+    "BilinearMPC": _bilinear_mpc,
     "OffsetFreeMPC": _offset_free_mpc,
     "NonlinearMPC": _nonlinear_mpc,
     "TrackingProblem": _tracking_problem,
@@ -495,6 +517,7 @@ CASES = {
     "IdentityLift": _identity,
     "StackedLift": _stacked,
     "KoopmanPredictor": _predictor,
+    "BilinearPredictor": _bilinear_predictor,
     "Snapshots": _snapshots,
     "PendulumParams": _pendulum_params,
     "CartPendulum": _cart_pendulum,
