@@ -35,6 +35,13 @@ G = W W^T / K, V = Z+ W^T / K, [A B H] (G + ridge I) = V, accumulated over block
 columns, with the same ridge semantics. The B u term is the bilinear model's response to
 the constant observable; if the dictionary itself contains a constant, B and the constant
 columns of the H_j are the same regressors and G is singular (use a ridge).
+
+A caveat the fit does not remove: the bilinear model has N + m + m N unknowns per row
+instead of N + m, so on narrow data (a few trajectories from one rest state, as in the
+course) it fits the one-step map better and can still free-run worse, even diverge, where
+A + sum_j u_j H_j has eigenvalues outside the unit circle for inputs the data rarely
+visited. Choose its ridge on free runs of held-out trajectories, not on the one-step
+residual (``benchmarks/bilinear.py`` measures both models on the cart-pendulum).
 """
 
 from __future__ import annotations
