@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._arguments import ShapeError, as_array, frozen
+from .bilinear import BilinearPredictor
 from .metrics import rmse, rrmse
 from .predictor import KoopmanPredictor
 
@@ -79,8 +80,9 @@ def free_run_errors(model: KoopmanPredictor, X_true, Us=None) -> FreeRunErrors:
 
     Parameters
     ----------
-    model : KoopmanPredictor
-        Lifts x_0 once, then iterates z+ = A z + B u (no state feedback).
+    model : KoopmanPredictor or BilinearPredictor
+        Lifts x_0 once, then iterates z+ = A z + B u (+ sum_j u_j H_j z for a bilinear
+        model; no state feedback).
     X_true : array, shape (n, K, T+1)
         The true (measured or simulated) trajectories, e.g. ``system.simulate(x0s, Us, dt)``;
         the free runs start at ``X_true[:, :, 0]``.
@@ -102,8 +104,9 @@ def free_run_errors(model: KoopmanPredictor, X_true, Us=None) -> FreeRunErrors:
     >>> bool(ke.free_run_errors(model, S).relative_error < 1e-12)
     True
     """
-    if not isinstance(model, KoopmanPredictor):
-        raise ValueError(f"`model` must be a KoopmanPredictor, got {type(model).__name__}")
+    if not isinstance(model, (KoopmanPredictor, BilinearPredictor)):
+        raise ValueError(f"`model` must be a KoopmanPredictor or a BilinearPredictor, got "
+                         f"{type(model).__name__}")
     X_true = as_array(X_true, "X_true", ndim=3)
     n, K, T1 = X_true.shape
     if n != model.n_states:

@@ -234,7 +234,9 @@ def test_the_linearization_is_exact_at_the_plan_and_has_its_jacobian():
 
 
 @pytest.mark.parametrize("bounds", [{}, dict(y_min=-0.2, y_max=0.45),
-                                    dict(y_max=0.45, soft=False)])
+                                    dict(y_max=0.45, soft=False),
+                                    dict(y_max=0.3, constrained=[1]),
+                                    dict(y_max=[0.45, 0.3], constrained=[0, 1], QN=50.0)])
 def test_on_a_linear_model_it_is_the_dense_koopman_mpc(bounds):
     """H = 0: the linearization is the model, so the QP is KoopmanMPC's (2.42)."""
     A, B, _ = small_plant()
@@ -352,3 +354,13 @@ def test_the_normal_equations_of_trajectories_equal_those_of_loose_snapshots():
     G2, V2 = bilinear_normal_equations(loose, lift)
     assert np.allclose(G1, G2, rtol=1e-13, atol=1e-15) and np.allclose(V1, V2, rtol=1e-13,
                                                                         atol=1e-15)
+
+
+def test_free_run_errors_score_a_bilinear_predictor():
+    A, B, H = random_bilinear(10)
+    plant = bilinear_map(A, B, H)
+    model = ke.edmd(bilinear_data(A, B, H), ke.IdentityLift(3), bilinear=True)
+    rng = np.random.default_rng(11)
+    x0s, Us = rng.uniform(-1, 1, (3, 4)), rng.uniform(-0.5, 0.5, (2, 4, 6))
+    err = ke.free_run_errors(model, plant.simulate(x0s, Us), Us)
+    assert err.relative_error < 1e-9 and err.rmse.shape == (3, 4)
