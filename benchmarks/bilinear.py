@@ -26,6 +26,14 @@ feedback (Algorithm 1), on the true plant, for ``--steps`` steps at each horizon
 with one BLAS thread (set before numpy is imported, unless the environment sets it: on a
 shared machine threaded BLAS on the bilinear MPC's many small products was 10x slower).
 
+Second task, where the lifted input is not additive: the control-affine map
+x1+ = x1 + 0.1 x2, x2+ = 0.9 x2 + (0.1 + 0.3 x1) u (dt = 0.1 s), whose input gain changes
+sign at x1 = -1/3, with the identity lift (so the bilinear model is exact and the linear
+one is EDMD's best z+ = A z + B u); data: 50 trajectories of 40 steps from states and
+inputs uniform in [-1, 1] (the seed draws them); x1 tracks a square wave of amplitude 0.6
+and period 10 s for 300 steps, Np = 20, Q = 10, R = 0.01, |u| <= 1, full feedback, with
+IPOPT nonlinear MPC on the true map as the reference.
+
 Prints a table per seed and the means; writes benchmarks/results/bilinear.md.
 """
 
@@ -130,6 +138,42 @@ def run_seed(seed: int, horizons, n_steps: int, n_val: int, n_test: int) -> list
     return rows
 
 
+def sign_change_task(seed: int, n_steps: int = 300) -> dict[str, tuple[float, float]]:
+    """RMSE of x1 and median ms per step of the linear, bilinear and nonlinear MPCs on the
+    map whose input gain changes sign (see the module notes)."""
+    from koopedu.systems import DiscreteSystem, ops
+
+    dt = 0.1
+    plant = DiscreteSystem(lambda x, u: ops.vstack([x[0] + 0.1 * x[1],
+                                                    0.9 * x[1] + (0.1 + 0.3 * x[0]) * u[0]]),
+                           2, 1, dt=dt)
+    rng = np.random.default_rng(seed)
+    data = ke.collect(plant, rng.uniform(-1, 1, (2, 50)), rng.uniform(-1, 1, (1, 50, 40)), dt)
+    linear = ke.edmd(data, ke.IdentityLift(2))
+    bilinear = ke.edmd(data, ke.IdentityLift(2), bilinear=True)
+    t = np.arange(n_steps + 1)
+    ref = (0.6 * np.sign(np.sin(2 * np.pi * t * dt / 10.0)))[None, :]
+    kw = dict(Q=10.0, R=0.01, u_min=-1.0, u_max=1.0, output=[0])
+    out = {}
+    for name, ctrl in [("linear", ke.KoopmanMPC(linear, horizon=20, **kw)),
+                       ("bilinear", ke.BilinearMPC(bilinear, horizon=20, **kw)),
+                       ("nonlinear (IPOPT)", ke.NonlinearMPC(plant, dt, horizon=20, **kw))]:
+        with np.errstate(over="ignore", invalid="ignore"):
+            run = ke.closed_loop(plant, ctrl, np.zeros(2), ref, n_steps, dt, progress=False)
+        out[name] = (run.rmse(), 1e3 * float(np.median(run.solve_times)))
+    return out
+
+
+def sign_change_table(results: dict[int, dict]) -> str:
+    names = list(next(iter(results.values())))
+    lines = ["| seed | " + " | ".join(f"{n}: RMSE x1 | ms/step" for n in names) + " |",
+             "|" + "---|" * (1 + 2 * len(names))]
+    for seed, res in results.items():
+        lines.append(f"| {seed} | " + " | ".join(f"{res[n][0]:.5g} | {res[n][1]:.2f}"
+                                                 for n in names) + " |")
+    return "\n".join(lines)
+
+
 def table(rows, horizons, n_steps) -> str:
     head = ("| seed | model | ridge (chosen by) | free-run rRMSE (3.2), % | RMSE x, m | RMSE theta, rad | "
             + " | ".join(f"Np={Np}: RMSE x, m | max |x| - 0.8, m | ms/step" for Np in horizons)
@@ -167,22 +211,30 @@ def main(argv=None) -> None:
     ap.add_argument("--horizons", type=int, nargs="+", default=[10, 100])
     ap.add_argument("--steps", type=int, default=1000, help="closed-loop steps (dt = 0.01 s)")
     ap.add_argument("--no-write", action="store_true", help="do not write the results file")
+    ap.add_argument("--sign-change-only", action="store_true",
+                    help="only the second task (the map whose input gain changes sign)")
     args = ap.parse_args(argv)
     seeds = args.seeds[:1] if args.quick else args.seeds
     n_steps = 100 if args.quick else args.steps
     n_val, n_test = (10, 20) if args.quick else (50, 100)
     t0 = time.perf_counter()
     rows = []
-    for seed in seeds:
-        rows += run_seed(seed, args.horizons, n_steps, n_val, n_test)
-    text = table(rows, args.horizons, n_steps)
+    if not args.sign_change_only:
+        for seed in seeds:
+            rows += run_seed(seed, args.horizons, n_steps, n_val, n_test)
+    text = table(rows, args.horizons, n_steps) if rows else ""
+    text += ("\n\nThe map whose input gain changes sign (identity lift, Np = 20):\n\n"
+             + sign_change_table({seed: sign_change_task(seed, 100 if args.quick else 300)
+                                  for seed in seeds}))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    footer = (f"\n\n{len(seeds)} seed(s), {n_steps} closed-loop steps, test set of {n_test} "
-              f"free runs of 300 steps; {platform.processor() or platform.machine()}, "
+    footer = ("\n\n" + ("" if args.sign_change_only else
+                          f"{n_steps} closed-loop steps, test set of {n_test} free runs of "
+                          "300 steps; ")
+              + f"{len(seeds)} seed(s); {platform.processor() or platform.machine()}, "
               f"{os.cpu_count()} cores, load average {load:.1f} at the end, "
               f"{time.perf_counter() - t0:.0f} s in all.")
     print(text + footer)
-    if not (args.quick or args.no_write):
+    if not (args.quick or args.no_write or args.sign_change_only):
         OUT.write_text("# Linear against bilinear Koopman on the cart-pendulum\n\n"
                        "`python benchmarks/bilinear.py` (see its docstring for the setting)\n\n"
                        + text + footer + "\n", encoding="utf-8")

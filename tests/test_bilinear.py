@@ -364,3 +364,26 @@ def test_free_run_errors_score_a_bilinear_predictor():
     x0s, Us = rng.uniform(-1, 1, (3, 4)), rng.uniform(-0.5, 0.5, (2, 4, 6))
     err = ke.free_run_errors(model, plant.simulate(x0s, Us), Us)
     assert err.relative_error < 1e-9 and err.rmse.shape == (3, 4)
+
+
+def test_where_the_input_gain_changes_sign_only_the_bilinear_model_tracks():
+    """x2+ = 0.9 x2 + (0.1 + 0.3 x1) u: below x1 = -1/3 the input pushes the other way.
+    EDMD's z+ = A z + B u averages the gain into one positive B, and its MPC drives the
+    plant away at the reference -0.6; the bilinear model has the gain right and its MPC
+    (one QP per step) tracks as well as IPOPT on the true model."""
+    A, B, H = small_plant()
+    plant = bilinear_map(A, B, H)
+    rng = np.random.default_rng(0)
+    data = ke.collect(plant, rng.uniform(-1, 1, (2, 50)), rng.uniform(-1, 1, (1, 50, 40)), DT)
+    linear = ke.edmd(data, ke.IdentityLift(2))
+    bil = ke.edmd(data, ke.IdentityLift(2), bilinear=True)
+    assert linear.B[1, 0] > 0.1
+    t = np.arange(201)
+    ref = (0.6 * np.sign(np.sin(2 * np.pi * t / 100)))[None, :]
+    kw = dict(Q=10.0, R=0.01, u_min=-1.0, u_max=1.0, output=[0])
+    runs = {name: ke.closed_loop(plant, ctrl, np.zeros(2), ref, 200, DT, progress=False)
+            for name, ctrl in [("linear", ke.KoopmanMPC(linear, horizon=20, **kw)),
+                               ("bilinear", ke.BilinearMPC(bil, horizon=20, **kw)),
+                               ("nonlinear", ke.NonlinearMPC(plant, DT, horizon=20, **kw))]}
+    assert runs["bilinear"].rmse() < 1.01 * runs["nonlinear"].rmse()
+    assert runs["linear"].rmse() > 10 * runs["bilinear"].rmse()
