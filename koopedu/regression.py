@@ -22,6 +22,8 @@ them by construction, which is why :func:`edmd` still checks the spectral radius
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import scipy.linalg
 
@@ -29,6 +31,9 @@ from ._arguments import ShapeError, check_nonnegative, warn
 from .data import Snapshots
 from .lifting import Lift
 from .predictor import KoopmanPredictor
+
+if TYPE_CHECKING:
+    from .bilinear import BilinearPredictor
 
 __all__ = ["BLOCK_COLUMNS", "SpectralWarning", "normal_equations", "edmd"]
 
@@ -120,7 +125,7 @@ def normal_equations(data: Snapshots, lift: Lift) -> tuple[np.ndarray, np.ndarra
 
 
 def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float = 0.05,
-         bilinear: bool = False) -> KoopmanPredictor:
+         bilinear: bool = False) -> KoopmanPredictor | BilinearPredictor:
     """Fit a Koopman predictor by EDMD with control, via the normal equations (2.37)-(2.38).
 
     G and V come from :func:`normal_equations`; [A B] (G + ridge I) = V is solved by a
