@@ -54,6 +54,7 @@ import scipy.linalg
 from ._arguments import ShapeError, as_array, check_nonnegative, frozen, warn
 from .data import Snapshots
 from .lifting import Lift
+from .predictor import _free_run
 
 __all__ = ["BilinearPredictor", "bilinear_normal_equations", "bilinear_edmd"]
 
@@ -327,25 +328,7 @@ class BilinearPredictor:
         -------
         X_hat : array, shape (n, T+1) or (n, K, T+1)
         """
-        x0 = as_array(x0, "x0", ndim=(1, 2))
-        U = as_array(U, "U", ndim=(1, 2, 3))
-        if U.ndim == 1 and self.n_inputs == 1:
-            U = U[None, :] if x0.ndim == 1 else U[None, None, :]
-        if x0.shape[0] != self.n_states:
-            raise ShapeError(f"`x0` must have {self.n_states} rows, found {x0.shape}")
-        if U.ndim != x0.ndim + 1 or U.shape[0] != self.n_inputs or (
-                x0.ndim == 2 and U.shape[1] != x0.shape[1]):
-            shape = "(m, T)" if x0.ndim == 1 else "(m, K, T)"
-            raise ShapeError(f"`U` must have shape {shape} with m = {self.n_inputs} for `x0` of "
-                             f"shape {x0.shape}, found {U.shape}")
-        z = self.lift(x0)
-        T = U.shape[-1]
-        Z = np.empty(z.shape + (T + 1,))
-        Z[..., 0] = z
-        for k in range(T):
-            z = self.step(z, U[..., k])
-            Z[..., k + 1] = z
-        return np.tensordot(self.C, Z, axes=(1, 0))
+        return _free_run(self, x0, U, self.step)
 
     def __repr__(self):
         return (f"BilinearPredictor(N={self.n_lift}, n={self.n_states}, m={self.n_inputs}, "

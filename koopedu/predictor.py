@@ -144,25 +144,7 @@ class KoopmanPredictor:
         -------
         X_hat : array, shape (n, T+1) or (n, K, T+1)
         """
-        x0 = as_array(x0, "x0", ndim=(1, 2))
-        U = as_array(U, "U", ndim=(1, 2, 3))
-        if U.ndim == 1 and self.n_inputs == 1:
-            U = U[None, :] if x0.ndim == 1 else U[None, None, :]
-        if x0.shape[0] != self.n_states:
-            raise ShapeError(f"`x0` must have {self.n_states} rows, found {x0.shape}")
-        if U.ndim != x0.ndim + 1 or U.shape[0] != self.n_inputs or (
-                x0.ndim == 2 and U.shape[1] != x0.shape[1]):
-            shape = "(m, T)" if x0.ndim == 1 else "(m, K, T)"
-            raise ShapeError(f"`U` must have shape {shape} with m = {self.n_inputs} for `x0` of "
-                             f"shape {x0.shape}, found {U.shape}")
-        z = self.lift(x0)
-        T = U.shape[-1]
-        Z = np.empty(z.shape + (T + 1,))
-        Z[..., 0] = z
-        for k in range(T):
-            z = self.A @ z + self.B @ U[..., k]
-            Z[..., k + 1] = z
-        return np.tensordot(self.C, Z, axes=(1, 0))
+        return _free_run(self, x0, U, lambda z, u: self.A @ z + self.B @ u)
 
     def to_statespace(self):
         """The lifted predictor as a discrete-time ``control.StateSpace`` (A, B, C, 0, dt)."""
@@ -175,3 +157,32 @@ class KoopmanPredictor:
         """Sizes, dt and the lift only: cheap (no eigenvalues; see :attr:`spectral_radius`)."""
         return (f"KoopmanPredictor(N={self.n_lift}, n={self.n_states}, m={self.n_inputs}, "
                 f"dt={self.dt}, lift={self.lift!r})")
+
+
+def _free_run(model, x0, U, step) -> np.ndarray:
+    """The free run of a lifted predictor: z0 = psi(x0), z+ = step(z, u), x = C z.
+
+    ``model`` has ``lift``, ``C``, ``n_states`` and ``n_inputs``; ``step(z, u)`` maps a
+    lifted state (N,) or (N, K) and an input (m,) or (m, K) to the next lifted state. The
+    shapes of ``x0`` (n,) or (n, K) and ``U`` (m, T) or (m, K, T) are checked here
+    (a 1-d U is one input's sequence); returns X_hat (n, T+1) or (n, K, T+1).
+    """
+    x0 = as_array(x0, "x0", ndim=(1, 2))
+    U = as_array(U, "U", ndim=(1, 2, 3))
+    if U.ndim == 1 and model.n_inputs == 1:
+        U = U[None, :] if x0.ndim == 1 else U[None, None, :]
+    if x0.shape[0] != model.n_states:
+        raise ShapeError(f"`x0` must have {model.n_states} rows, found {x0.shape}")
+    if U.ndim != x0.ndim + 1 or U.shape[0] != model.n_inputs or (
+            x0.ndim == 2 and U.shape[1] != x0.shape[1]):
+        shape = "(m, T)" if x0.ndim == 1 else "(m, K, T)"
+        raise ShapeError(f"`U` must have shape {shape} with m = {model.n_inputs} for `x0` of "
+                         f"shape {x0.shape}, found {U.shape}")
+    z = model.lift(x0)
+    T = U.shape[-1]
+    Z = np.empty(z.shape + (T + 1,))
+    Z[..., 0] = z
+    for k in range(T):
+        z = step(z, U[..., k])
+        Z[..., k + 1] = z
+    return np.tensordot(model.C, Z, axes=(1, 0))

@@ -149,6 +149,15 @@ TAMPERED = {
 }
 
 
+# routes through library code added since: a bilinear model with H = 0 is the linear free
+# run, and the private free-run helper both predictors share
+NEWER = {"free_run": ("m = ke.BilinearPredictor(np.asarray(A), np.asarray(B), "
+                      "np.zeros((np.shape(B)[1],) + np.shape(A)), np.asarray(C), lift)\n"
+                      "return m.simulate(x0, U)")}
+HELPER = {"free_run": ("m = ke.KoopmanPredictor(A, B, C, lift)\n"
+                       "return ke.predictor._free_run(m, x0, U, lambda z, u: m.A @ z + m.B @ u)")}
+
+
 def _body(source: str) -> str:
     return "\n".join("    " + line for line in source.splitlines())
 
@@ -290,3 +299,9 @@ def test_a_grader_object_does_not_compute_the_answer_for_the_learner():
             free_run(model, np.ones(2), U)
         worker.block = ("unit02.rrmse",)                  # another exercise: available
         np.testing.assert_allclose(free_run(model, np.ones(2), U), model.simulate(np.ones(2), U))
+
+
+@pytest.mark.parametrize("routes", [NEWER, HELPER], ids=["bilinear", "helper"])
+def test_newer_library_routes_to_an_answer_score_zero(tmp_path, master, routes):
+    report = grade(_submission(tmp_path, "newer.ipynb", PREPARE, routes), master, timeout=120)
+    _assert_refused(report, routes)

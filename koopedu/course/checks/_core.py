@@ -20,11 +20,14 @@ from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from koopedu.course.guard import ReferenceBlocked, blocked, live, unwrap
 
 from ._expected import NoStoredValue
 
 __all__ = ["Case", "CheckReport", "run_check", "fallback", "not_done", "expect", "strict", "timed",
+           "changed_inputs", "unchanged_case",
            "exercise_namespace", "from_notebook", "answers"]
 
 PASS, FAIL = "PASS", "FAIL"
@@ -89,6 +92,28 @@ class CheckReport:
 
 class _Stop(Exception):
     """Raised inside a check to end it after a failed case that later cases depend on."""
+
+
+def changed_inputs(names, arrays, before) -> list[str]:
+    """The ``names`` of the ``arrays`` that differ from their copies ``before`` (in shape or
+    value, NaN equal to NaN): what the learner's function changed in place."""
+    return [name for name, now, then in zip(names, arrays, before, strict=True)
+            if not (np.shape(now) == np.shape(then)
+                    and np.array_equal(now, then, equal_nan=_nan_comparable(then)))]
+
+
+def unchanged_case(case, label: str, originals: dict, passed: dict, hint: str) -> None:
+    """One case "inputs unchanged [label]": ``passed`` (the arrays handed to the learner's
+    function, by name) still equal ``originals`` (copies made before the call)."""
+    bad = changed_inputs(list(originals), [passed[k] for k in originals],
+                         list(originals.values()))
+    case(f"inputs unchanged [{label}]", not bad,
+         f"your function changed {', '.join(bad)} in place" if bad else "the caller's "
+         "arrays are as they were", hint)
+
+
+def _nan_comparable(a) -> bool:
+    return np.asarray(a).dtype.kind in "fc"
 
 
 def timed(fn: Callable, *args) -> tuple[object, float]:

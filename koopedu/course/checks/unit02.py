@@ -24,7 +24,7 @@ from koopedu.metrics import rrmse as _rrmse_library
 from koopedu.predictor import KoopmanPredictor
 from koopedu.regression import edmd
 
-from ._core import CheckReport, answers, run_check
+from ._core import CheckReport, answers, changed_inputs, run_check
 from ._expected import Answer
 
 __all__ = ["edmd_fit", "free_run", "rrmse", "reference"]
@@ -55,11 +55,6 @@ def _fit_err(out, want, blocks=3) -> float:
     if out is None:
         return np.inf
     return max(_relerr(a, w) for a, w in zip(out[:blocks], want[:blocks], strict=True))
-
-
-def _changed(names, arrays, before) -> list[str]:
-    return [nm for nm, a, b in zip(names, arrays, before, strict=True)
-            if not np.array_equal(a, b)]
 
 
 def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
@@ -117,7 +112,7 @@ def edmd_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
             Xp, Up, Yp, PolynomialLift(2, degree=3), ridge=0.1), Xp, Up, Yp)
         before = [a.copy() for a in (Xp, Up, Yp)]
         out = _three(fn(Xp, Up, Yp, lift))
-        changed = _changed("X U Y".split(), (Xp, Up, Yp), before)
+        changed = changed_inputs("X U Y".split(), (Xp, Up, Yp), before)
         # cubic monomials on [-1, 1]^2: cond(G) ~ 1e3, so 1e-8 leaves five digits of margin
         err = _fit_err(out, want)
         case("polynomial lift with the state: the expected A, B, C", err <= 1e-8,
@@ -260,7 +255,7 @@ def free_run(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         # itself, so updating the lifted state in place would overwrite x0
         before = [a.copy() for a in (A2, B2, C2, x2, U2)]
         X2 = np.asarray(fn(A2, B2, C2, np.asarray, x2, U2), dtype=float)
-        changed = _changed("A B C x0 U".split(), (A2, B2, C2, x2, U2), before)
+        changed = changed_inputs("A B C x0 U".split(), (A2, B2, C2, x2, U2), before)
         err2 = _relerr(X2, want2)
         case("your inputs are unchanged (psi = np.asarray)", not changed and err2 <= 1e-12,
              ("A, B, C, x0 and U unchanged" if not changed else "the call changed its "
@@ -291,7 +286,7 @@ def rrmse(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
         ref1 = float(_RRMSE(pred1, true1))
         before = (pred.copy(), true.copy())
         val = fn(pred, true)
-        changed = _changed(("pred", "true"), (pred, true), before)
+        changed = changed_inputs(("pred", "true"), (pred, true), before)
         pred, true = before
         ok = np.ndim(val) == 0
         case("returns a number", ok, f"returned shape {np.shape(val)}",

@@ -18,7 +18,7 @@ import numpy as np
 
 from koopedu.systems import CartPendulum, PendulumParams
 
-from ._core import CheckReport, run_check, timed
+from ._core import CheckReport, changed_inputs, run_check, timed
 from ._expected import Answer
 
 __all__ = ["rbf_polyharmonic", "rbf_lift", "koopman_fit",
@@ -49,11 +49,6 @@ def _maxabs(a, b) -> float:
         return np.inf
     err = float(np.max(np.abs(a - b), initial=0.0))
     return err if not np.isnan(err) else np.inf
-
-
-def _changed(names, arrays, before) -> list[str]:
-    return [nm for nm, a, b in zip(names, arrays, before, strict=True)
-            if not np.array_equal(a, b)]
 
 
 def rbf_polyharmonic(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
@@ -225,7 +220,7 @@ def rbf_lift(fn, *, verbose: bool = True, seed: int = 0, n_big: int = 20000) -> 
              "no np.squeeze or .ravel()")
         before = (X.copy(), C.copy())
         fn(X, C, 2.5)
-        changed = _changed(("X", "centers"), (X, C), before)
+        changed = changed_inputs(("X", "centers"), (X, C), before)
         case("your inputs are unchanged", not changed,
              "X and centers unchanged" if not changed else "the call changed "
              + " and ".join(changed),
@@ -325,7 +320,7 @@ def koopman_fit(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
              "(M[:, -m:] is all of M when m = 0)")
         before = [a.copy() for a in (Zx, Zy, U)]
         fn(Zx, Zy, U, 1e-2)
-        changed = _changed(("Zx", "Zy", "U"), (Zx, Zy, U), before)
+        changed = changed_inputs(("Zx", "Zy", "U"), (Zx, Zy, U), before)
         case("your inputs are unchanged", not changed,
              "Zx, Zy and U unchanged" if not changed else "the call changed "
              + ", ".join(changed),

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._core import CheckReport, run_check
+from ._core import CheckReport, run_check, unchanged_case
 from ._expected import Answer
 
 __all__ = ["augment_disturbance", "kalman_gain", "terminal_weight", "ellipsoid_level"]
@@ -43,20 +43,14 @@ def _errs(got, want) -> float:
     return max(_err(g, w) for g, w in zip(got, want, strict=True))
 
 
-def _changed(originals: dict, passed: dict) -> list[str]:
-    """The names of the arrays the learner's function changed in place."""
-    return [k for k, v in originals.items()
-            if not (np.shape(passed[k]) == np.shape(v)
-                    and np.array_equal(passed[k], v, equal_nan=True))]
+_COPY_HINT = (
+    "work on copies (np.array(X, float), X + 0, "
+    "X.copy()): np.asarray of a float array is the caller's array itself, and "
+    "+=, -=, [...] = on it change the caller's data")
 
 
 def _unchanged_case(case, label, originals, passed):
-    bad = _changed(originals, passed)
-    case(f"inputs unchanged [{label}]", not bad,
-         f"your function changed {', '.join(bad)} in place" if bad else "the caller's "
-         "arrays are as they were", "work on copies (np.array(X, float), X + 0, "
-         "X.copy()): np.asarray of a float array is the caller's array itself, and "
-         "+=, -=, [...] = on it change the caller's data")
+    unchanged_case(case, label, originals, passed, _COPY_HINT)
 
 
 def augment_disturbance(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:

@@ -15,7 +15,7 @@ import numpy as np
 from koopedu.landing.socp import external_accel
 from koopedu.systems.lander import LanderParams, PlanarLander, VerticalLander
 
-from ._core import CheckReport, run_check
+from ._core import CheckReport, run_check, unchanged_case
 from ._expected import Answer
 
 __all__ = ["vertical_socp", "fuel_from_slack", "drag_features", "horizon_rule"]
@@ -26,20 +26,14 @@ _DRAG = Answer("unit07.drag_features")
 _HORIZON = Answer("unit07.horizon_rule")
 
 
-def _changed(originals: dict, passed: dict) -> list[str]:
-    """The names of the arrays the learner's function changed in place."""
-    return [k for k, v in originals.items()
-            if not (np.shape(passed[k]) == np.shape(v)
-                    and np.array_equal(passed[k], v, equal_nan=True))]
+_COPY_HINT = (
+    "work on copies (np.array(x, float), x + 0, "
+    "x.copy()): np.asarray of a float array and a row X[i] are the caller's data, and "
+    "+=, *=, [...] = on them change it")
 
 
 def _unchanged_case(case, label, originals, passed):
-    bad = _changed(originals, passed)
-    case(f"inputs unchanged [{label}]", not bad,
-         f"your function changed {', '.join(bad)} in place" if bad else "the caller's "
-         "arrays are as they were", "work on copies (np.array(x, float), x + 0, "
-         "x.copy()): np.asarray of a float array and a row X[i] are the caller's data, and "
-         "+=, *=, [...] = on them change it")
+    unchanged_case(case, label, originals, passed, _COPY_HINT)
 
 
 def vertical_socp(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
