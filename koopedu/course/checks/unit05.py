@@ -186,7 +186,7 @@ def belief_rollout(fn, *, verbose: bool = True, seed: int = 0, n_steps: int = 25
     def body(case):
         _, ctrl, _, _, _ = loop_problem()
         x0 = rng.uniform([-1.5, -1.0], [1.5, 1.0])
-        U = rng.uniform(-1, 1, size=(1, n_steps))
+        U = rng.uniform(-1.5, 1.5, size=(1, n_steps))      # some beyond the bounds |u| <= 1
         want = believed((0,), x0, U, "random inputs")
         x_in, U_in = x0.copy(), U.copy()
         Y = np.asarray(fn(ctrl, x_in, U_in), dtype=float)
