@@ -91,12 +91,12 @@ def _replay(problem, x0, windows, X, U):
     for mode in errs:
         ctrl.reset()
         z = ctrl.initial_state(np.array(x0, dtype=float))
-        for k in range(U.shape[1]):
+        for k, applied in enumerate(U.T):
             if mode == "full feedback":
                 z = ctrl.initial_state(X[:, k])
-            u = np.atleast_1d(ctrl.control_from(z, windows[k]))
-            errs[mode] = max(errs[mode], float(np.max(np.abs(u - U[:, k]))))
-            z = ctrl.predict_state(z, U[:, k])
+            planned = np.atleast_1d(ctrl.control_from(z, windows[k]))
+            errs[mode] = max(errs[mode], float(np.max(np.abs(planned - applied))))
+            z = ctrl.predict_state(z, applied)
     return errs
 
 
