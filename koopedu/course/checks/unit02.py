@@ -11,7 +11,6 @@ pseudoinverse (2.35), shapes, exact cases, inputs left unchanged). See
 
 from __future__ import annotations
 
-import math
 import warnings
 from operator import attrgetter
 
@@ -321,8 +320,7 @@ def rrmse(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
 @reference_for("unit02.edmd_fit")
 def _edmd_fit_library(X, U, Y, lift, ridge=0.0):
     """The library's :func:`koopedu.edmd` with the exercise's signature: (A, B, C)."""
-    return attrgetter("A", "B", "C")(edmd(Snapshots(X, Y, U), lift, ridge=ridge,
-                                          spectral_tol=math.inf))
+    return attrgetter("A", "B", "C")(edmd(Snapshots(X, Y, U), lift, ridge=ridge))
 
 
 @reference_for("unit02.free_run")
