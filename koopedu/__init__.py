@@ -15,7 +15,7 @@ from . import belief, crossval, estimation, gridsearch, landing, mpc, signals, s
 from ._arguments import ShapeError
 from .data import Snapshots, collect, measurement_noise
 from .decomposition import DMDResult, dmd
-from .delay import delay_snapshots, hankel
+from .delay import DelayEmbedding, DelayState, delay_snapshots, hankel
 from .eigenfunctions import koopman_eigenfunctions
 from .freerun import FreeRunErrors, free_run_errors
 from .lifting import (
@@ -38,6 +38,7 @@ from .mpc import (
     MPCSolution,
     NonlinearMPC,
     OffsetFreeMPC,
+    OutputFeedbackMPC,
     SparseMPC,
 )
 from .predictor import KoopmanPredictor
@@ -45,6 +46,8 @@ from .regression import SpectralWarning, edmd
 from .systems import (
     CartPendulum,
     ControlSystem,
+    DCMotor,
+    DCMotorParams,
     LanderParams,
     PendulumParams,
     PlanarLander,
@@ -59,17 +62,17 @@ __all__ = [
     "estimation",
     # systems
     "ControlSystem", "CartPendulum", "PendulumParams", "VanDerPol", "SlowManifold",
-    "LanderParams", "VerticalLander", "PlanarLander",
+    "LanderParams", "VerticalLander", "PlanarLander", "DCMotor", "DCMotorParams",
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
     "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
-    "gridsearch", "free_run_errors", "FreeRunErrors",
+    "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",
     # control
     "Controller", "KoopmanMPC", "SparseMPC", "NonlinearMPC", "OffsetFreeMPC", "MPCSolution",
-    "MPCFailure", "closed_loop", "Run",
+    "MPCFailure", "closed_loop", "Run", "OutputFeedbackMPC",
     # errors
     "ShapeError",
 ]

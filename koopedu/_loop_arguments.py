@@ -14,7 +14,10 @@ from ._arguments import ShapeError, as_array
 from .mpc.protocol import Controller, PredictiveController, check_controller
 
 __all__ = ["check_plant", "check_loop_controller", "check_sizes", "initial_state",
-           "reference_array", "stop_events", "checked_input"]
+           "reference_array", "stop_events", "checked_input", "measurement", "PREVIEWS"]
+
+#: How the loop hands the reference to the controller (see :func:`koopedu.closed_loop`).
+PREVIEWS = ("window", "hold")
 
 
 def check_plant(system) -> None:
@@ -43,15 +46,30 @@ def check_loop_controller(controller, reinit: int) -> None:
                             f"int, got {value!r}")
 
 
-def check_sizes(system, controller, dt: float) -> None:
+def check_sizes(system, controller, dt: float, n_measured: int | None = None) -> None:
     """State size and input count of the plant against those the controller declares, and
-    the loop's ``dt`` (s) against ``controller.dt`` (unless that is None)."""
+    the loop's ``dt`` (s) against ``controller.dt`` (unless that is None). With output
+    feedback (``n_measured``, the size of y = h(x)) the controller's ``n_states`` is the
+    size of what it takes, y."""
     for attr in ("n_states", "n_inputs"):
         size, want = int(getattr(controller, attr)), getattr(system, attr)
+        if attr == "n_states" and n_measured is not None:
+            if size != n_measured:
+                raise ShapeError(f"the controller ({type(controller).__name__}) takes "
+                                 f"controller.n_states = {size} values, but `measure` "
+                                 f"gives y = h(x) of size {n_measured}")
+            continue
         if size != want:
+            hint = ""
+            if attr == "n_states" and hasattr(controller, "n_measurements"):
+                hint = (" (an output-feedback controller: pass `measure`, the plant's "
+                        "measured rows or y = h(x))")
+            elif attr == "n_states" and size > want:
+                hint = (" (a controller on a delay state of past outputs and inputs? wrap it "
+                        "in koopedu.mpc.OutputFeedbackMPC and pass `measure`)")
             raise ShapeError(f"the controller ({type(controller).__name__}) has "
                              f"controller.{attr} = {size} but the plant `system` has "
-                             f"{attr} = {want}")
+                             f"{attr} = {want}{hint}")
     if controller.dt is not None and not np.isclose(controller.dt, dt):
         raise ValueError(f"`dt` = {dt:g} s differs from the controller's sampling time "
                          f"controller.dt = {controller.dt:g} s")
@@ -119,3 +137,31 @@ def checked_input(u, m: int, k: int) -> np.ndarray:
     if not np.all(np.isfinite(u)):
         raise ValueError(f"the controller returned a non-finite input {u} at step {k}")
     return u
+
+
+def measurement(system, measure, x0: np.ndarray):
+    """(h, rows) for the loop's ``measure``: h(x) -> y (q,) a finite vector, and the
+    plant-state rows of y (None for a callable h). ``measure`` is a sequence of state rows
+    (y = x[rows], the authors' y = Cy x with a selector Cy) or a callable h(x) -> (q,)."""
+    n = system.n_states
+    if callable(measure):
+        def h(x):
+            return np.atleast_1d(np.asarray(measure(x), dtype=float)).reshape(-1)
+        rows = None
+    else:
+        try:
+            rows = [int(r) for r in np.atleast_1d(measure)]
+        except (TypeError, ValueError):
+            raise ValueError(f"`measure` must be a sequence of state rows or a callable "
+                             f"h(x) -> y, got {measure!r}") from None
+        if not rows or any(not 0 <= r < n for r in rows) or len(set(rows)) != len(rows):
+            raise ValueError(f"`measure` must name distinct state rows in 0..{n - 1}, "
+                             f"got {measure!r}")
+        idx = np.array(rows)
+
+        def h(x):
+            return np.asarray(x, float)[idx]
+    y0 = h(x0)
+    if y0.ndim != 1 or y0.size == 0 or not np.all(np.isfinite(y0)):
+        raise ValueError(f"`measure` must map the state x0 to a finite vector y, got {y0!r}")
+    return h, rows

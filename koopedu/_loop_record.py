@@ -88,10 +88,12 @@ class Trace:
         return Y
 
     def run(self, *, controller, system, y_ref: np.ndarray, final_belief, reinit: int,
-            event: str, dt: float, label: str) -> Run:
+            event: str, dt: float, label: str, output: list | None = None) -> Run:
         """The :class:`Run` of the steps flown; ``y_ref`` (p, T+1) is the reference at each
         recorded time, ``final_belief`` (p,) the belief one period after the last step."""
         T, p = len(self.u), self.p
+        if output is None:                # full feedback: the controller's rows of x
+            output = list(getattr(controller, "output", range(p))) if p else []
         y_model = np.full((p, T + 1), np.nan)
         if p:
             y_model[:, :T] = np.array(self.belief, float).reshape(T, p).T
@@ -100,7 +102,7 @@ class Trace:
                   if hasattr(system, "reference_target") else None)
         return Run(t=np.array(self.t, float), x=np.array(self.x, float).T,
                    u=np.array(self.u, float).reshape(T, -1).T, dt=dt, event=event,
-                   y_ref=y_ref, output=list(getattr(controller, "output", range(p))) if p else [],
+                   y_ref=y_ref, output=output,
                    solve_times=np.array(self.times, float), status=self.status,
                    ok=np.array(self.ok, dtype=bool), y_model=y_model, y_pred=self.y_pred(),
                    reinit_every=None if reinit == 0 else reinit, label=label, plant=system,

@@ -34,6 +34,11 @@ class Snapshots:
     n_traj, n_steps : int or None
         When collected from trajectories: the columns are ordered trajectory by trajectory,
         ``n_steps`` per trajectory. Both or neither; ``n_traj * n_steps`` must be K.
+    delay : DelayEmbedding or None
+        The layout of the states when they are delay states
+        (:func:`koopedu.delay_snapshots` sets it; :func:`koopedu.edmd` passes it on to the
+        predictor's ``info["delay"]``, so that an output-feedback controller can refuse
+        a delay state built in another order).
     """
 
     X: np.ndarray
@@ -42,6 +47,7 @@ class Snapshots:
     dt: float | None = None
     n_traj: int | None = None
     n_steps: int | None = None
+    delay: object = None
 
     def __post_init__(self):
         put = object.__setattr__            # the dataclass is frozen once this returns

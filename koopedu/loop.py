@@ -38,6 +38,20 @@ open-loop modes need a :class:`koopedu.mpc.PredictiveController` (initial_state,
 control_from, predict_state, output_of). :mod:`koopedu.mpc.protocol` documents both.
 The loop reads ``controller.horizon`` (Np) at every step, so a horizon may shrink.
 
+**Output feedback** (Korda and Mezic 2018, sections 6 and 8.2). With ``measure`` (the
+plant's measured rows, y = x[rows], or a callable y = h(x)), the loop hands the
+controller y_k instead of x_k: a :class:`koopedu.mpc.OutputFeedbackMPC` builds its delay
+state zeta_k from the past outputs and the inputs it applied (in the layout of the fit's
+:class:`koopedu.DelayEmbedding`), taking u = 0 while the history is short, as the
+authors' code does. The plant is still simulated in its own state; only full feedback
+(``reinit_every=1``) is meaningful here.
+
+**The reference the controller sees** (``preview``): ``"window"`` (default) slides the
+preview r_k ... r_{k+Np} (Algorithm 1 of the thesis: the MPC knows the reference ahead);
+``"hold"`` gives the next sample r_{k+1} held over the whole horizon, what Korda and
+Mezic's published code does (their controller does not know the reference ahead, so a
+step is seen only when it happens).
+
 What the loop checks before and during a run is :mod:`koopedu._loop_arguments`; what it
 records, and the :class:`Run` made of that, is :mod:`koopedu._loop_record`.
 """
@@ -50,12 +64,15 @@ import time
 import numpy as np
 
 from ._arguments import check_int, check_positive
+from ._arguments import check_choice
 from ._loop_arguments import (
+    PREVIEWS,
     check_loop_controller,
     check_plant,
     check_sizes,
     checked_input,
     initial_state,
+    measurement,
     reference_array,
     stop_events,
 )
@@ -65,21 +82,37 @@ from .run import Run
 __all__ = ["Run", "closed_loop", "reference_window"]
 
 
-def reference_window(y_ref: np.ndarray, k: int, horizon: int) -> np.ndarray:
-    """Columns k ... k+Np of the reference (p, T), the last column held past the end:
-    the preview r_k ... r_{k+Np} the controller gets at step k (Algorithm 1).
+def reference_window(y_ref: np.ndarray, k: int, horizon: int, preview: str = "window"
+                     ) -> np.ndarray:
+    """The reference the controller gets at step k, from the reference (p, T) with its
+    last column held past the end.
+
+    ``preview="window"``: columns k ... k+Np, the preview r_k ... r_{k+Np} (thesis
+    Algorithm 1). ``preview="hold"``: the next sample r_{k+1} repeated Np+1 times (Korda
+    and Mezic's code).
 
     Returns
     -------
     array, shape (p, Np+1)
+
+    Examples
+    --------
+    >>> import numpy as np, koopedu as ke
+    >>> r = np.array([[0.0, 1.0, 2.0, 3.0]])
+    >>> ke.loop.reference_window(r, 1, 3), ke.loop.reference_window(r, 1, 3, "hold")
+    (array([[1., 2., 3., 3.]]), array([[2., 2., 2., 2.]]))
     """
     T = y_ref.shape[1]
-    idx = np.minimum(np.arange(k, k + horizon + 1), T - 1)
+    if preview == "hold":
+        idx = np.full(horizon + 1, min(k + 1, T - 1))
+    else:
+        idx = np.minimum(np.arange(k, k + horizon + 1), T - 1)
     return y_ref[:, idx]
 
 
 def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reinit_every=1,
-                stop_on=None, progress: bool = True, label: str = "") -> Run:
+                stop_on=None, measure=None, preview: str = "window", progress: bool = True,
+                label: str = "") -> Run:
     """Simulate the receding-horizon loop, Algorithm 1, with the true system as the plant.
 
     At step k: if k is a re-initialization step, set the controller's state from the plant
@@ -103,10 +136,10 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
     x0 : array, shape (n,)
         Initial plant state.
     y_ref : array, shape (p, T), any T >= 1 (or (T,) for p = 1), or None
-        Reference for the controller's tracked outputs. The loop slides a window of Np+1
-        columns and holds the last column past the end. None for a controller that tracks
-        no reference (``n_outputs`` 0, e.g. a landing controller with a fixed target):
-        then ``control(x, None)`` is called.
+        Reference for the controller's tracked outputs. The loop hands the controller
+        Np+1 columns at each step (see ``preview``) and holds the last column past the
+        end. None for a controller that tracks no reference (``n_outputs`` 0, e.g. a
+        landing controller with a fixed target): then ``control(x, None)`` is called.
     n_steps : int
         Largest number of control steps (the run lasts at most n_steps dt seconds).
     dt : float
@@ -115,6 +148,18 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
         1: full feedback (Algorithm 1). None or 0: never re-initialized after k = 0, the
         thesis's open-loop mode (3.5). 100 at dt = 0.01: every 1 s, the thesis's
         "closed-loop" mode (3.6). See the module docstring.
+    measure : sequence of int or callable, optional
+        Output feedback: the controller gets y_k = x_k[measure] (the plant's measured
+        rows, e.g. ``DCMotor.output_rows``) or y_k = measure(x_k) instead of x_k, and its
+        ``n_states`` must be the size of y (an :class:`koopedu.mpc.OutputFeedbackMPC`).
+        Needs ``reinit_every=1``. With rows, the run's ``output`` is the plant rows of the
+        tracked outputs, so ``run.rmse()`` works; with a callable the run records the
+        measurements in ``run.info["y"]`` (q, T+1) and the reference in
+        ``run.info["y_ref"]``, and has no state rows to track.
+    preview : {"window", "hold"}
+        ``"window"`` (default): the sliding preview r_k ... r_{k+Np} (the thesis's
+        Algorithm 1). ``"hold"``: the next sample r_{k+1} held over the horizon (Korda
+        and Mezic's published code). See the module docstring.
     stop_on : str or sequence of str, optional
         Plant events that end the run (default: all of the plant's ``events``; for the
         landers ``("touchdown", "empty_tank")``; a touchdown always ends it). Only for
@@ -168,15 +213,24 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
     n_steps = check_int(n_steps, "n_steps", minimum=1)
     dt = check_positive(dt, "dt")
     reinit = 0 if reinit_every is None else check_int(reinit_every, "reinit_every", minimum=0)
+    preview = check_choice(preview, "preview", PREVIEWS)
     check_plant(system)
     check_loop_controller(controller, reinit)
     x0 = initial_state(system, x0)
-    check_sizes(system, controller, dt)
+    h, rows = None, None
+    if measure is not None:
+        if reinit != 1:
+            raise ValueError(f"`measure` (output feedback) needs reinit_every=1, got "
+                             f"reinit_every={reinit_every!r}: the controller's state is "
+                             f"built from the measurements")
+        h, rows = measurement(system, measure, x0)
+    check_sizes(system, controller, dt, None if h is None else h(x0).size)
     stop = stop_events(system, stop_on)
     p = int(controller.n_outputs)
     ref = reference_array(y_ref, p)
 
-    controller.reset(x0.copy())                  # no warm start or plan from a previous run
+    # no warm start or plan from a previous run
+    controller.reset(x0.copy() if h is None else h(x0))
     if ref is not None and controller.horizon is None:
         raise ValueError(f"`controller` ({type(controller).__name__}) has horizon None, "
                          f"but a horizon is needed to slide the window of `y_ref`")
@@ -189,31 +243,45 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
                    leave=False)
     with bar:
         s, event = _fly(system, controller, trace, ref, n_steps, dt, reinit, stop,
-                        bar if progress else None)
+                        bar if progress else None, h, preview)
     T = len(trace.u)
     if not p:
         final = None
+    elif h is not None:                          # no plant state to believe in
+        final = np.full(p, np.nan)
     elif reinit == 1:                            # what it would believe at x_T
         final = belief_of(controller, trace.x[-1], p)
     else:                                        # its own prediction one period on
         final = controller.output_of(s)
-    return trace.run(controller=controller, system=system, final_belief=final,
-                     y_ref=np.zeros((0, T + 1)) if ref is None else reference_window(ref, 0, T),
-                     reinit=reinit, event=event, dt=dt, label=label)
+    y_rec = np.zeros((0, T + 1)) if ref is None else reference_window(ref, 0, T)
+    output = None
+    if h is not None:
+        tracked = list(getattr(controller, "output", range(p)))
+        output = [rows[j] for j in tracked] if rows is not None else []
+    run = trace.run(controller=controller, system=system, final_belief=final,
+                    y_ref=y_rec if output != [] else np.zeros((0, T + 1)),
+                    reinit=reinit, event=event, dt=dt, label=label, output=output)
+    if h is not None:
+        run.info["y"] = np.array([h(x) for x in trace.x], float).T
+        run.info["y_ref"] = y_rec
+        run.info["measure"] = rows if rows is not None else measure
+    run.info["preview"] = preview
+    return run
 
 
 def _fly(system, controller, trace: Trace, ref, n_steps: int, dt: float, reinit: int,
-         stop: tuple, bar):
+         stop: tuple, bar, h=None, preview: str = "window"):
     """Algorithm 1 (and the modes 3.5-3.6) for at most n_steps periods, recorded in
     ``trace``; returns the controller's last internal state (None with full feedback)
     and how the run ended (``"completed"``, ``"timeout"`` or the stopping event)."""
     event_plant = hasattr(system, "advance")
     x, s = trace.x0.copy(), None
     for k in range(n_steps):
-        window = None if ref is None else reference_window(ref, k, int(controller.horizon))
+        window = (None if ref is None else
+                  reference_window(ref, k, int(controller.horizon), preview))
         t0 = time.perf_counter()
         if reinit == 1:                                      # lines 2-5: measure, solve
-            u = controller.control(x, window)
+            u = controller.control(x if h is None else h(x), window)
         else:
             if s is None or (reinit > 0 and k % reinit == 0):
                 s = controller.initial_state(x)              # lines 2-3, only sometimes
@@ -224,6 +292,7 @@ def _fly(system, controller, trace: Trace, ref, n_steps: int, dt: float, reinit:
         u = checked_input(u, system.n_inputs, k)
         if reinit == 1 and trace.p:                          # the plan starts at C z_k
             trace.belief.append(plan[:, 0] if plan.shape[1] else
+                                np.full(trace.p, np.nan) if h is not None else
                                 belief_of(controller, x, trace.p))
         if event_plant:                                      # line 6: the real system
             x, tau, u_plant, ev = system.advance(x, u, dt)

@@ -196,6 +196,13 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     C = lift.state_matrix()
     if C is None:                          # (2.36): C = argmin ||X - C Z||
         C = np.linalg.lstsq(lift(data.X).T, data.X.T, rcond=None)[0].T
-    info = {"ridge": ridge, "cond_G": float(np.linalg.cond(Greg)), "n_samples": K}
+    cond = float(np.linalg.cond(Greg))
+    info = {"ridge": ridge, "cond_G": cond, "n_samples": K}
+    if getattr(data, "delay", None) is not None:
+        info["delay"] = data.delay           # the delay-state layout, for the controller
+    import os
+    if os.environ.get("KOOPEDU_COND_LOG"):
+        with open(os.environ["KOOPEDU_COND_LOG"], "a") as fh:
+            fh.write(f"{cond:.3e} {ridge:g} {N} {K}\n")
     _check_spectrum(A, ridge, spectral_tol)
     return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)

@@ -14,10 +14,12 @@ from .condense import prediction_matrices
 from .koopman import KoopmanMPC
 from .nonlinear import NonlinearMPC
 from .offset_free import OffsetFreeMPC
+from .output_feedback import OutputFeedbackMPC
 from .problem import TrackingProblem
 from .protocol import Controller, PredictiveController
 from .sparse import SparseMPC
 
 __all__ = ["condense", "terminal", "prediction_matrices", "Controller", "KoopmanMPC",
-           "MPCFailure", "MPCSolution", "NonlinearMPC", "OffsetFreeMPC", "PredictiveController",
+           "MPCFailure", "MPCSolution", "NonlinearMPC", "OffsetFreeMPC", "OutputFeedbackMPC",
+           "PredictiveController",
            "SolverResult", "SparseMPC", "TrackingProblem", "settle"]

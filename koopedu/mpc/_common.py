@@ -38,7 +38,14 @@ class MPCSolution:
         Whether the solve succeeded: the solver reported success and ``u`` is finite.
     solve_time : float
         Wall-clock time of :meth:`control_from`, seconds (building the linear term, the
-        solver call and unpacking; not the lift).
+        solver call and unpacking; not the lift). The controller's time per step is
+        ``lift_time + solve_time``.
+    lift_time : float
+        Time of the lift z_0 = psi(x) in :meth:`control`, s (0 for a solve from a given
+        state, :meth:`control_from`; NaN where a controller does not measure it).
+    qp_time : float
+        Time of the solver call alone (the QP, or the NLP for nonlinear MPC), s; NaN
+        where a controller does not measure it.
     cost : float
         The tracking cost (3.5) of ``u`` along the prediction (slack penalty excluded).
     slack : array, shape (n_con, Np)
@@ -64,6 +71,8 @@ class MPCSolution:
     fallback: bool = False
     iterations: int | None = None
     warm: bool | None = None
+    lift_time: float = float("nan")
+    qp_time: float = float("nan")
 
     @property
     def u0(self) -> np.ndarray:

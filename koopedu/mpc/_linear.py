@@ -136,7 +136,12 @@ class LinearMPC(ProblemView):
         u0 : array, shape (m,)
             See :attr:`last` for the whole solve record (:class:`MPCSolution`).
         """
-        return self.control_from(self.initial_state(x), y_ref)
+        t0 = time.perf_counter()
+        z0 = self.initial_state(x)
+        t_lift = time.perf_counter() - t0
+        u0 = self.control_from(z0, y_ref)
+        self.last.lift_time = t_lift
+        return u0
 
     def control_from(self, z0, y_ref) -> np.ndarray:
         """u_0 for a given initial lifted state z_0 (N,), e.g. the controller's own prediction.
@@ -153,8 +158,11 @@ class LinearMPC(ProblemView):
         if not np.isfinite(z0).all():
             raise ValueError("`z0` contains NaN or infinite entries")
         ref = reference_matrix(y_ref, self.problem.n_outputs, self.horizon)
+        t_qp = time.perf_counter()
         result = self._solve(z0, ref)
+        t_qp = time.perf_counter() - t_qp
         sol = self._settle(result, z0, ref, t0)
+        sol.lift_time, sol.qp_time = 0.0, t_qp
         self.last = sol
         self._previous_u = sol.u
         return sol.u0
@@ -172,6 +180,7 @@ class LinearMPC(ProblemView):
                           n_slack_rows=prob.n_slack_per_step, started=t0,
                           who=type(self).__name__)
         except MPCFailure as exc:
+            exc.solution.lift_time = 0.0
             self.last = exc.solution
             raise
 

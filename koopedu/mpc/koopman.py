@@ -157,6 +157,85 @@ class KoopmanMPC(LinearMPC):
         else:
             self._setup_cvxpy()
 
+    # ------------------------------------------------------------ a model that changes
+    def update_model(self, A, B) -> None:
+        """Replace the predictor's A (N, N) and B (N, m) in place, keeping the lift, C, the
+        tracking problem, the solver and its settings: the controller then solves exactly
+        the QP that ``KoopmanMPC`` would build from the new model, without rebuilding it.
+
+        For a model that changes at every step, e.g. Korda and Mezic's (2018, section
+        8.2) linear MPC re-linearized at (x_k, u_{k-1}) (an affine model x+ = A x + B u + c
+        written on z = [x; 1], as :func:`koopedu.local_linearization` does:
+        A = [[A, c], [0, 1]], so the affine term c is the last column of A). What an update
+        redoes is the model-dependent part of the offline work: the output maps and the
+        condensed cost (2.43)-(2.44) and the solver's matrices, which DAQP and OSQP take
+        as an update of the problem they already hold; what it skips is the validation of
+        the problem and the model and the solver's setup. ``benchmarks/dc_motor.py``
+        measures the two (update against rebuild).
+
+        Parameters
+        ----------
+        A : array, shape (N, N)
+        B : array, shape (N, m)
+            Same shapes as the model's (a ShapeError names the one that differs).
+
+        Notes
+        -----
+        The warm start is kept (the previous plan is a good start for a slowly changing
+        model); :meth:`reset` forgets it. ``self.model`` is not changed: :attr:`A` and
+        :attr:`B` are the controller's model from now on.
+
+        Examples
+        --------
+        >>> import numpy as np, koopedu as ke
+        >>> A = np.array([[1.0, 0.1], [0.0, 0.9]]); B = np.array([[0.0], [0.1]])
+        >>> model = ke.KoopmanPredictor(A, B, np.eye(2), ke.IdentityLift(2), dt=0.1)
+        >>> mpc = ke.KoopmanMPC(model, horizon=20, Q=10.0, R=0.1, u_min=-1, u_max=1, output=[0])
+        >>> mpc.update_model(0.9 * A, 2.0 * B)
+        >>> rebuilt = ke.KoopmanMPC(ke.KoopmanPredictor(0.9 * A, 2.0 * B, np.eye(2),
+        ...     ke.IdentityLift(2), dt=0.1), horizon=20, Q=10.0, R=0.1, u_min=-1, u_max=1,
+        ...     output=[0])
+        >>> bool(np.allclose(mpc.control(np.ones(2), [0.0]), rebuilt.control(np.ones(2), [0.0])))
+        True
+        """
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float)
+        for name, new, old in (("A", A, self.A), ("B", B, self.B)):
+            if new.shape != old.shape:
+                raise ShapeError(f"`{name}` must have the model's shape {old.shape}, "
+                                 f"found {new.shape}")
+            if not np.all(np.isfinite(new)):
+                raise ValueError(f"`{name}` contains NaN or infinite entries")
+        self.A = frozen(A, "A")
+        self.B = frozen(B, "B")
+        keep = getattr(self, "_daqp_keep", None)
+        hard_keep = getattr(self, "_hard_keep", None)
+        self._build_offline()
+        if self.path == "cvxpy":
+            self._setup_cvxpy()
+            return
+        if self.solver == "osqp":
+            self._setup_direct()
+            return
+        P, Ag, lb, ub = self._qp_data()
+        same = np.array_equal(np.any(Ag != 0, axis=1), keep)
+        if self.n_slack:
+            same = same and np.array_equal(np.any(self._Byc != 0, axis=1), hard_keep)
+        if not same:                       # another pattern of zero rows: set up anew
+            self._setup_direct()
+            return
+        nU = self.m * self.horizon
+        flags = [self._daqp.update(H=np.ascontiguousarray(P),
+                                   A=np.ascontiguousarray(Ag[self._daqp_keep]))]
+        if self._daqp_box is not None:
+            flags.append(self._daqp_box.update(H=np.ascontiguousarray(P[:nU, :nU])))
+        if self._daqp_hard is not None:
+            flags.append(self._daqp_hard.update(
+                H=np.ascontiguousarray(P[:nU, :nU]),
+                A=np.ascontiguousarray(self._Byc[self._hard_keep])))
+        if any((f[0] if isinstance(f, tuple) else f) < 0 for f in flags):
+            self._setup_direct()           # DAQP refused the update: set up anew
+
     # ------------------------------------------------------------ offline (2.43)-(2.44)
     def _condense(self):
         """The dense QP's matrices from the products C A^i: (H, G, D, Ly, My, Ayc, Byc).
@@ -323,10 +402,13 @@ class KoopmanMPC(LinearMPC):
             return super().control_from(z0, y_ref)
         t0 = time.perf_counter()
         z0, ref, qv = self._linear_term(z0, y_ref)
+        t_qp = time.perf_counter()
         result = self._solve_direct(z0, qv)
+        t_qp = time.perf_counter() - t_qp
         sol = self._record(result, t0)
         if sol is None:
             sol = self._settle(result, z0, ref, t0)
+        sol.lift_time, sol.qp_time = 0.0, t_qp
         self.last = sol
         self._previous_u = sol.u
         return sol.u[:, 0].copy()

@@ -167,10 +167,12 @@ class NonlinearMPC(ProblemView):
         t0 = time.perf_counter()
         x0 = state_vector(x0, self.n, "x0").copy()
         ref = reference_matrix(y_ref, self.n_outputs, self.horizon)
+        t_qp = time.perf_counter()
         if self.method == "ipopt":
             result, X = self._solve_ipopt(x0, ref)   # X: the solver's states (multiple shooting)
         else:
             result, X = self._solve_slsqp(x0, ref), None
+        t_qp = time.perf_counter() - t_qp
 
         def predict(U):
             if X is not None and result.ok:
@@ -190,6 +192,7 @@ class NonlinearMPC(ProblemView):
             raise
         if not sol.ok:
             self._warm = None
+        sol.lift_time, sol.qp_time = 0.0, t_qp        # no lift: the state is the model's
         self.last = sol
         self._previous_u = sol.u
         return sol.u0

@@ -4,6 +4,7 @@
 from . import ops
 from .base import ControlSystem, System, rk4_step
 from .cartpendulum import CartPendulum, PendulumParams
+from .dcmotor import DCMotor, DCMotorParams
 from .discrete import DiscreteSystem
 from .lander import LanderParams, PlanarLander, VerticalLander
 from .slowmanifold import SlowManifold, SlowManifoldFlow
@@ -11,4 +12,4 @@ from .vanderpol import VanDerPol
 
 __all__ = ["ops", "System", "ControlSystem", "DiscreteSystem", "rk4_step", "CartPendulum",
            "PendulumParams", "SlowManifold", "SlowManifoldFlow", "VanDerPol", "LanderParams",
-           "PlanarLander", "VerticalLander"]
+           "PlanarLander", "VerticalLander", "DCMotor", "DCMotorParams"]
