@@ -42,7 +42,7 @@ from .mpc import (
     SparseMPC,
 )
 from .predictor import KoopmanPredictor
-from .regression import SpectralWarning, edmd
+from .regression import ConditioningWarning, SpectralWarning, edmd
 from .systems import (
     CartPendulum,
     ControlSystem,
@@ -66,7 +66,7 @@ __all__ = [
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
-    "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
+    "SpectralWarning", "ConditioningWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
     "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",

@@ -5,6 +5,9 @@ Per step k the loop records the solve (``controller.last``: status, ok, the plan
 outputs y_pred, the solve time), what the controller believed its outputs were
 (``y_model``: the first column of its plan with full feedback, its own prediction in the
 open-loop modes 3.5-3.6), and what the plant did (state, applied input, time, event).
+The run's ``info["lift_times"]`` and ``info["qp_times"]`` (s, one per step) split the
+controller's time into the lift and the solver call (``MPCSolution.lift_time`` and
+``qp_time``; NaN for a controller that does not report them).
 """
 
 from __future__ import annotations
@@ -54,6 +57,8 @@ class Trace:
     plans: list = field(default_factory=list)        # y_pred of each solve, (p, L_k)
     belief: list = field(default_factory=list)       # y_model, one (p,) per step
     events: list = field(default_factory=list)       # (k, t, event)
+    lift_times: list = field(default_factory=list)   # MPCSolution.lift_time, s (NaN: none)
+    qp_times: list = field(default_factory=list)     # MPCSolution.qp_time, s (NaN: none)
 
     def __post_init__(self):
         self.x = [self.x0]
@@ -67,6 +72,8 @@ class Trace:
                              f"(the MPCSolution of its latest solve) in control(); it is "
                              f"None after step {k}")
         self.times.append(elapsed)
+        self.lift_times.append(float(getattr(sol, "lift_time", np.nan)))
+        self.qp_times.append(float(getattr(sol, "qp_time", np.nan)))
         self.status.append(sol.status)
         self.ok.append(bool(sol.ok))
         plan = plan_outputs(sol, self.p)
@@ -107,4 +114,6 @@ class Trace:
                    ok=np.array(self.ok, dtype=bool), y_model=y_model, y_pred=self.y_pred(),
                    reinit_every=None if reinit == 0 else reinit, label=label, plant=system,
                    target=None if target is None else float(target),
-                   info={"controller": repr(controller), "events": self.events})
+                   info={"controller": repr(controller), "events": self.events,
+                         "lift_times": np.array(self.lift_times, float),
+                         "qp_times": np.array(self.qp_times, float)})

@@ -327,5 +327,5 @@ def delay_snapshots(Ys, Us, n_delays: int | None = None, dt: float | None = None
     n_steps = S.shape[2] - 1
     X = S[:, :, :-1].reshape(n, -1)
     Y = S[:, :, 1:].reshape(n, -1)
-    U = Us[:, :, delays:].reshape(m, -1)
+    U = Us[:, :, delays:].reshape(m, n_traj * n_steps)
     return Snapshots(X, Y, U, dt=dt, n_traj=n_traj, n_steps=n_steps, delay=emb)

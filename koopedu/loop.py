@@ -214,15 +214,15 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
     dt = check_positive(dt, "dt")
     reinit = 0 if reinit_every is None else check_int(reinit_every, "reinit_every", minimum=0)
     preview = check_choice(preview, "preview", PREVIEWS)
+    if measure is not None and reinit != 1:
+        raise ValueError(f"`measure` (output feedback) needs reinit_every=1, got "
+                         f"reinit_every={reinit_every!r}: the controller's state is built "
+                         f"from the measurements")
     check_plant(system)
     check_loop_controller(controller, reinit)
     x0 = initial_state(system, x0)
     h, rows = None, None
     if measure is not None:
-        if reinit != 1:
-            raise ValueError(f"`measure` (output feedback) needs reinit_every=1, got "
-                             f"reinit_every={reinit_every!r}: the controller's state is "
-                             f"built from the measurements")
         h, rows = measurement(system, measure, x0)
     check_sizes(system, controller, dt, None if h is None else h(x0).size)
     stop = stop_events(system, stop_on)

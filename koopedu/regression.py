@@ -30,7 +30,17 @@ from .data import Snapshots
 from .lifting import Lift
 from .predictor import KoopmanPredictor
 
-__all__ = ["BLOCK_COLUMNS", "SpectralWarning", "normal_equations", "edmd"]
+__all__ = ["BLOCK_COLUMNS", "COND_LIMIT", "ConditioningWarning", "SpectralWarning",
+           "normal_equations", "gram_condition", "edmd"]
+
+COND_LIMIT = 1e13
+"""The condition number of the scaled Gram matrix above which :func:`edmd` warns.
+
+A relative rounding error of eps = 2.2e-16 in G can move the solution of
+[A B] G = V by up to cond(G) eps relative: above 1e13 that is more than 2e-3, and the
+directions of the near-null space (nearly dependent features, e.g. y_k and y_{k-1} of a
+finely sampled delay state) are set by rounding rather than by the data. The course's
+fits stay below 1e12; Korda and Mezic's DC motor (N = 103 on delay states) is near 1e15."""
 
 BLOCK_COLUMNS = 4096
 """Columns lifted at a time by :func:`normal_equations` (100 features: 3.3 MB a block)."""
@@ -38,6 +48,28 @@ BLOCK_COLUMNS = 4096
 
 class SpectralWarning(UserWarning):
     """The fitted A has eigenvalues well outside the unit circle."""
+
+
+class ConditioningWarning(UserWarning):
+    """The Gram matrix of the fit is so ill-conditioned that rounding, not the data, sets
+    part of [A B] (see :data:`COND_LIMIT`)."""
+
+
+def gram_condition(G: np.ndarray) -> float:
+    """The condition number of G with its diagonal scaled to 1, over the features that
+    are not identically zero on the data: D^-1/2 G D^-1/2, D = diag(G).
+
+    The scaling makes it independent of the features' units (Cholesky's rounding error is
+    governed by it, van der Sluis 1969); a feature that is zero on every sample (an input
+    never excited) is left out, because its coefficient is not set by rounding: the
+    minimum-norm solution gives it 0."""
+    d = np.diag(G).copy()
+    live = d > 0
+    if not live.any():
+        return float("inf")
+    s = 1.0 / np.sqrt(d[live])
+    S = G[np.ix_(live, live)] * s[:, None] * s[None, :]
+    return float(np.linalg.cond(S))
 
 
 def _check_spectrum(A: np.ndarray, ridge: float, tol: float) -> None:
@@ -150,6 +182,14 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
 
     Warns
     -----
+    ConditioningWarning
+        If the scaled Gram matrix G + ridge I has a condition number above
+        :data:`COND_LIMIT` (1e13, :func:`gram_condition`): the fit is then not determined
+        by the data (rounding sets part of it, and another machine may give another
+        model). What to do: a ridge (e.g. ``ridge=1e-6``, which makes it well posed), fewer
+        RBF centres, or more varied data (inputs that excite every direction). Korda and
+        Mezic's DC motor fit (delay states, 103 features) warns: its data lie near
+        y_k = y_{k-1}.
     SpectralWarning
         If the spectral radius of A exceeds 1 + spectral_tol. Like every koopedu warning
         it is attributed to the line that called :func:`edmd`.
@@ -197,12 +237,20 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
     if C is None:                          # (2.36): C = argmin ||X - C Z||
         C = np.linalg.lstsq(lift(data.X).T, data.X.T, rcond=None)[0].T
     cond = float(np.linalg.cond(Greg))
-    info = {"ridge": ridge, "cond_G": cond, "n_samples": K}
+    scaled = gram_condition(Greg)
+    info = {"ridge": ridge, "cond_G": cond, "cond_G_scaled": scaled, "n_samples": K}
+    if K >= N + m and scaled > COND_LIMIT:         # (fewer samples: warned above)
+        warn(f"the Gram matrix of the fit is ill-conditioned (cond = {scaled:.1e} with its "
+             f"diagonal scaled to 1, above {COND_LIMIT:.0e}, ridge = {ridge:g}): rounding, "
+             "not the data, sets part of [A B], so the fit is not determined and may differ "
+             "on another machine. Use a ridge (e.g. ridge=1e-6), fewer centres or features, "
+             "or more varied data (inputs and states that excite every direction).",
+             ConditioningWarning)
     if getattr(data, "delay", None) is not None:
         info["delay"] = data.delay           # the delay-state layout, for the controller
     import os
     if os.environ.get("KOOPEDU_COND_LOG"):
         with open(os.environ["KOOPEDU_COND_LOG"], "a") as fh:
-            fh.write(f"{cond:.3e} {ridge:g} {N} {K}\n")
+            fh.write(f"{cond:.3e} {ridge:g} {N} {K} {scaled:.3e}\n")
     _check_spectrum(A, ridge, spectral_tol)
     return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)

@@ -16,10 +16,11 @@ from .nonlinear import NonlinearMPC
 from .offset_free import OffsetFreeMPC
 from .output_feedback import OutputFeedbackMPC
 from .problem import TrackingProblem
+from .relinearized import RelinearizedMPC
 from .protocol import Controller, PredictiveController
 from .sparse import SparseMPC
 
 __all__ = ["condense", "terminal", "prediction_matrices", "Controller", "KoopmanMPC",
            "MPCFailure", "MPCSolution", "NonlinearMPC", "OffsetFreeMPC", "OutputFeedbackMPC",
-           "PredictiveController",
+           "PredictiveController", "RelinearizedMPC",
            "SolverResult", "SparseMPC", "TrackingProblem", "settle"]

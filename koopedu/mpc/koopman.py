@@ -225,14 +225,17 @@ class KoopmanMPC(LinearMPC):
             self._setup_direct()
             return
         nU = self.m * self.horizon
-        flags = [self._daqp.update(H=np.ascontiguousarray(P),
-                                   A=np.ascontiguousarray(Ag[self._daqp_keep]))]
+        Ak = Ag[self._daqp_keep]
+        flags = [self._daqp.update(H=np.ascontiguousarray(P), A=np.ascontiguousarray(Ak))
+                 if Ak.shape[0] else self._daqp.update(H=np.ascontiguousarray(P))]
         if self._daqp_box is not None:
             flags.append(self._daqp_box.update(H=np.ascontiguousarray(P[:nU, :nU])))
         if self._daqp_hard is not None:
-            flags.append(self._daqp_hard.update(
-                H=np.ascontiguousarray(P[:nU, :nU]),
-                A=np.ascontiguousarray(self._Byc[self._hard_keep])))
+            Ah = self._Byc[self._hard_keep]
+            flags.append(self._daqp_hard.update(H=np.ascontiguousarray(P[:nU, :nU]),
+                                                A=np.ascontiguousarray(Ah))
+                         if Ah.shape[0] else
+                         self._daqp_hard.update(H=np.ascontiguousarray(P[:nU, :nU])))
         if any((f[0] if isinstance(f, tuple) else f) < 0 for f in flags):
             self._setup_direct()           # DAQP refused the update: set up anew
 
