@@ -21,7 +21,8 @@ Controllers: Koopman MPC (``OutputFeedbackMPC`` on the measured y only, in close
 through ``closed_loop(..., measure=motor.output_rows)``); nonlinear MPC (CasADi + IPOPT,
 full state); L-MPC, re-linearized at (x_k, u_{k-1}) every step (``RelinearizedMPC``: one
 controller whose A, B and affine term are updated in place); linear MPC at the fixed
-point (x, u) = (0, 0) (the centre of the data's box). The three model-based ones measure
+point, the equilibrium with y = 0: x = (0.486, 0), u = 0.299 (at (0, 0) the input
+has no effect on the linearization: it enters through x2 u and x1 u). The three model-based ones measure
 the full state, as in the paper.
 
 Prints and writes benchmarks/results/dc_motor.md: per scenario and controller, over the
@@ -56,6 +57,12 @@ SCENARIOS = {
     "cosine": dict(x0=np.array([-0.1, 0.1]), bound=0.4,
                    ref=lambda k: 0.5 * np.cos(2 * np.pi * k / 300)),
 }
+#: The fixed operating point of the linear MPC: the equilibrium with y = x2 = 0
+#: (x1' = 0 gives x1 = ua / (10 Ra); x2' = 0 then gives u). At (0, 0) the model has B = 0
+#: (the input enters through x2 u and x1 u), so no linear MPC can act there.
+_P = ke.DCMotorParams()
+X_EQ = np.array([_P.ua / (10 * _P.Ra), 0.0])
+U_EQ = np.array([_P.tau_l / (40 * _P.km * X_EQ[0])])      # x2' = 0 at x2 = 0
 #: The paper's values (Korda and Mezic 2018, section 8.2 and Table 3).
 PAPER = {"koopman_ms": 6.86, "table3_koopman": 32.3, "table3_local": 135.5}
 
@@ -145,12 +152,11 @@ def baseline_runs(name, n, quick=False):
     motor = ke.DCMotor()
     kw = dict(MPC_KW, output=[1], constrained=[1], y_min=-b, y_max=b, soft=False,
               on_failure="fallback")
-    fixed = ke.KoopmanMPC(ke.local_linearization(motor, np.zeros(2), np.zeros(1), DT), NP,
-                          **kw)
+    fixed = ke.KoopmanMPC(ke.local_linearization(motor, X_EQ, U_EQ, DT), NP, **kw)
     ctrls = {
         "NMPC (IPOPT)": ke.NonlinearMPC(motor, DT, NP, **kw),
         "L-MPC, re-linearized": ke.mpc.RelinearizedMPC(motor, DT, NP, **kw),
-        "linear MPC at (0, 0)": fixed,
+        "linear MPC, fixed point": fixed,
     }
     out = {}
     for label, c in ctrls.items():
@@ -271,7 +277,7 @@ def main(argv=None) -> str:
               "2017 hardware).", "",
               "Table 3, 1-s prediction error of y (%), mean over starts: "
               + "; ".join(f"seed {s}: Koopman {k:.1f}, local linearization {lo:.1f} "
-                          f"(ratio {k / lo:.2f})" for (s, _, _), (k, lo) in zip(fits, pred))
+                          f"(ratio {k / lo:.2f})" for (s, _, _), (k, lo) in zip(fits, pred, strict=True))
               + f"; the paper's {PAPER['table3_koopman']} and {PAPER['table3_local']} "
               f"(ratio {PAPER['table3_koopman'] / PAPER['table3_local']:.2f}).", "",
               "Conditioning of the fit (no ridge, as the authors' pinv): "

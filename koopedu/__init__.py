@@ -66,7 +66,8 @@ __all__ = [
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
-    "SpectralWarning", "ConditioningWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
+    "SpectralWarning", "ConditioningWarning", "local_linearization", "koopman_eigenfunctions",
+    "rmse", "rrmse",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
     "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",

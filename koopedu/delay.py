@@ -22,9 +22,9 @@ so the two cannot disagree. The authors' DC motor (section 8.2) has n_d = 1:
 
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass
+
+import numpy as np
 
 from ._arguments import ShapeError, as_array, check_choice, check_int, warn
 from .data import Snapshots

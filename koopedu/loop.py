@@ -63,8 +63,7 @@ import time
 
 import numpy as np
 
-from ._arguments import check_int, check_positive
-from ._arguments import check_choice
+from ._arguments import check_choice, check_int, check_positive
 from ._loop_arguments import (
     PREVIEWS,
     check_loop_controller,

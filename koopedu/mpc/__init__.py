@@ -16,8 +16,8 @@ from .nonlinear import NonlinearMPC
 from .offset_free import OffsetFreeMPC
 from .output_feedback import OutputFeedbackMPC
 from .problem import TrackingProblem
-from .relinearized import RelinearizedMPC
 from .protocol import Controller, PredictiveController
+from .relinearized import RelinearizedMPC
 from .sparse import SparseMPC
 
 __all__ = ["condense", "terminal", "prediction_matrices", "Controller", "KoopmanMPC",
