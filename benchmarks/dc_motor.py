@@ -267,7 +267,7 @@ def main(argv=None) -> str:
     km = {name: np.mean([r["rmse"] for r in rows[(name, "Koopman MPC")]]) for name in SCENARIOS}
     tn = {name: np.median([r["ms"] for r in rows[(name, "NMPC (IPOPT)")]]) for name in SCENARIOS}
     tk = {name: np.median([r["ms"] for r in rows[(name, "Koopman MPC")]]) for name in SCENARIOS}
-    lines += ["", "Targets of issue 19: Koopman / NMPC RMSE <= 1.2, excess <= 0.005, "
+    lines += ["", "Targets: Koopman / NMPC RMSE <= 1.2, excess over the bound <= 0.005, "
               "NMPC / Koopman time >= 10.", ""]
     for name in SCENARIOS:
         lines.append(f"- {name}: Koopman / NMPC RMSE = {km[name] / nm[name]:.3f}; "

@@ -181,7 +181,7 @@ class DelayState:
         self._u: list[np.ndarray] = []
 
     def _vector(self, v, size: int, name: str) -> np.ndarray:
-        v = np.atleast_1d(np.asarray(v, dtype=float)).reshape(-1)
+        v = np.array(v, dtype=float).reshape(-1)         # a copy: the history owns it
         if v.shape != (size,):
             raise ShapeError(f"`{name}` must have shape ({size},), found {v.shape}")
         if not np.all(np.isfinite(v)):

@@ -248,9 +248,5 @@ def edmd(data: Snapshots, lift: Lift, ridge: float = 0.0, *, spectral_tol: float
              ConditioningWarning)
     if getattr(data, "delay", None) is not None:
         info["delay"] = data.delay           # the delay-state layout, for the controller
-    import os
-    if os.environ.get("KOOPEDU_COND_LOG"):
-        with open(os.environ["KOOPEDU_COND_LOG"], "a") as fh:
-            fh.write(f"{cond:.3e} {ridge:g} {N} {K} {scaled:.3e}\n")
     _check_spectrum(A, ridge, spectral_tol)
     return KoopmanPredictor(A, B, C, lift, dt=data.dt, info=info)

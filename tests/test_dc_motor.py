@@ -1,6 +1,6 @@
 """Korda and Mezic's (2018, section 8.2) DC motor: the scaled model of their code, and a
 Koopman MPC fitted from input-output data run by ``closed_loop`` through the measured
-output (issue 19)."""
+output."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Output feedback the Korda-Mezic way (issue 19): the delay state built online equals
+"""Output feedback the Korda-Mezic way: the delay state built online equals
 ``delay_snapshots``' columns, a wrong order or count is refused by name, the loop's
 ``measure`` and ``preview``, a model update equals a rebuild, the split timing, and the
 warning of an ill-conditioned fit."""

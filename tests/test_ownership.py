@@ -64,6 +64,10 @@ NO_ARRAYS = {
     "LandingReport": "floats, strings and a tuple of strings (score converts each number)",
     "CampaignSummary": "rows and statistics as dicts of floats, counts as ints",
     "ProblemCache": "a pool of built CVXPY problems and the function that builds them",
+    "ConditioningWarning": "a warning category",
+    "DelayEmbedding": "a layout: integers and a string",
+    "OutputFeedbackMPC": "wraps a controller and a DelayState (both covered); keeps a copy "
+                         "of the last input it returned",
 }
 
 #: Records: built per solve from arrays their builder hands over and never touches again;
@@ -210,6 +214,40 @@ def _pendulum_params():
     M, mu = np.array(1.12), np.array(6.65)
     params = PendulumParams(M=M, mu=mu)
     return params, [M, mu], lambda o: (o.M, o.mu)
+
+
+def _dc_motor_params():
+    La, ua = np.array(0.314), np.array(60.0)
+    params = ke.DCMotorParams(La=La, ua=ua)
+    return params, [La, ua], lambda o: (o.La, o.ua)
+
+
+def _dc_motor():
+    La, ua = np.array(0.314), np.array(60.0)
+    motor = ke.DCMotor(ke.DCMotorParams(La=La, ua=ua))
+    x, u = np.array([0.2, -0.3]), np.array([0.5])
+    return motor, [La, ua], lambda o: o.f(x, u)
+
+
+def _delay_state():
+    y0, u1, y1 = np.array([0.1, 0.2]), np.array([0.5]), np.array([0.3, 0.4])
+    state = ke.DelayState(ke.DelayEmbedding(2, 1, 1))
+    state.start(y0)
+    state.push(u1, y1)
+    return state, [y0, u1, y1], lambda o: o.state()
+
+
+def _relinearized_mpc():
+    u_start = np.array([0.2])
+    ctl = ke.mpc.RelinearizedMPC(ke.DCMotor(), 0.01, 5, u_start=u_start, Q=1.0, R=0.01,
+                                 u_min=-1, u_max=1, output=[1])
+
+    def outputs(o):
+        u0 = o.control(np.array([0.3, 0.1]), [0.3]).copy()
+        o.reset()
+        return u0
+
+    return ctl, [u_start], outputs
 
 
 def _cart_pendulum():
@@ -498,6 +536,10 @@ CASES = {
     "Snapshots": _snapshots,
     "PendulumParams": _pendulum_params,
     "CartPendulum": _cart_pendulum,
+    "DCMotorParams": _dc_motor_params,
+    "DCMotor": _dc_motor,
+    "DelayState": _delay_state,
+    "RelinearizedMPC": _relinearized_mpc,
     "LanderParams": _lander_params,
     "VerticalLander": _vertical_lander,
     "PlanarLander": _planar_lander,

@@ -68,7 +68,7 @@ class RelinearizedMPC:
                  soft: bool = False, **keywords):
         self.system = system
         m = system.n_inputs
-        self.u_start = np.zeros(m) if u_start is None else np.asarray(u_start, float).reshape(m)
+        self.u_start = np.zeros(m) if u_start is None else np.array(u_start, float).reshape(m)
         x_lin = np.zeros(system.n_states)
         model = local_linearization(system, x_lin, self.u_start, dt)
         self.mpc = KoopmanMPC(model, horizon, soft=soft, **keywords)

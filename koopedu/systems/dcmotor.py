@@ -26,10 +26,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._arguments import check_nonnegative, check_positive
 from . import ops
 from .base import ControlSystem
 
 __all__ = ["DCMotor", "DCMotorParams"]
+
+#: Parameters that divide (the rest may be 0: no friction, no load, no armature voltage).
+_POSITIVE = ("La", "J", "current_scale", "speed_scale", "input_scale")
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,11 @@ class DCMotorParams:
     current_scale: float = 10.0
     speed_scale: float = 100.0
     input_scale: float = 4.0
+
+    def __post_init__(self):
+        for name in self.__dataclass_fields__:       # floats of the caller's numbers
+            check = check_positive if name in _POSITIVE else check_nonnegative
+            object.__setattr__(self, name, check(getattr(self, name), name))
 
 
 class DCMotor(ControlSystem):
