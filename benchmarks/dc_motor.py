@@ -32,21 +32,30 @@ step (ms, median; the controller's own time, lift or linearization included; for
 Koopman MPC also split into lift and QP). Also: the 1-s prediction error of Table 3
 (Koopman against the local linearization at the start, 100 random starts with a random
 past input, PRBS-like inputs), the update of the L-MPC's model against a rebuild of the
-controller (ms, in this process), and the paper's values beside.
+controller (ms, in this process), and the paper's values beside. BLAS runs on one thread
+(see below); times are medians on whatever else the machine is running.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
-import platform
-import time
-import warnings
-from pathlib import Path
 
-import numpy as np
+# One BLAS thread: the matrices here are small (100 x 100), and on a busy 2-core machine
+# OpenBLAS's threads turn a 0.05 ms product into 15 ms (measured), which would time the
+# scheduler instead of the controllers. Set before numpy is imported; an explicit
+# setting in the environment wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import koopedu as ke
+import argparse  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import koopedu as ke  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "results" / "dc_motor.md"
 DT, NP = 0.01, 100

@@ -73,7 +73,10 @@ class KoopmanMPC(LinearMPC):
         ``u_max``, ``y_min``, ``y_max``, ``output``, ``constrained``, ``soft``,
         ``soft_weight``, ``soft_linear``, documented once in
         :class:`koopedu.mpc.TrackingProblem`; its rows are here the rows of C (y = C[output]
-        z). An unknown keyword is a TypeError naming it.
+        z). An unknown keyword is a TypeError naming it. Output bounds are **soft** by
+        default (the QP is never infeasible; a needed violation is paid for by slacks);
+        ``soft=False`` gives hard bounds, as in Korda and Mezic (2018), whose linear MPC
+        is then infeasible where the soft one quietly violates the bound.
     path : {"direct", "cvxpy"}
         ``"direct"`` (default) hands the precomputed QP straight to ``solver``;
         ``"cvxpy"`` solves the same QP as a CVXPY problem compiled once (DPP), whose

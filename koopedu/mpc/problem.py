@@ -146,7 +146,14 @@ class TrackingProblem:
         bounded row j (y_{i,j} - s_{i,j} <= y_max_j, y_{i,j} + s_{i,j} >= y_min_j),
         penalized by ``sum(soft_weight * s**2 + soft_linear * s)``, so a disturbed state
         never makes the problem infeasible and a violation at some steps leaves the bound
-        in force at the others. ``soft=False`` makes them hard.
+        in force at the others. ``soft=False`` makes them hard: a state from which the
+        model cannot keep the bound is then an infeasible QP (status ``"infeasible"``:
+        an :class:`~koopedu.MPCFailure`, or the shifted previous plan with
+        ``on_failure="fallback"``). Soft is the default because a controller in a loop
+        must always return an input (the thesis's choice); it hides infeasibility, and
+        Korda and Mezic's (2018, section 8.2) result that the re-linearized linear MPC
+        becomes infeasible on their DC motor needs the hard bounds they use:
+        ``soft=False`` (``run.status`` then records each infeasible step).
     soft_weight, soft_linear : float
         The l2 weight (> 0, default 1e5) and the l1 weight (>= 0, default 1e4) of the
         slack penalty. The l1 term makes the penalty exact: whenever the hard problem is
