@@ -11,11 +11,13 @@ release, grading, book) is :mod:`koopedu.course`, which the library never import
 
 import importlib
 
-from . import belief, crossval, estimation, gridsearch, landing, mpc, signals, systems
+from . import belief, bilinear, crossval, estimation, gridsearch, landing, mpc, signals, systems
 from ._arguments import ShapeError
+from .bilinear import BilinearPredictor
 from .data import Snapshots, collect, measurement_noise
 from .decomposition import DMDResult, dmd
 from .delay import DelayEmbedding, DelayState, delay_snapshots, hankel
+from .dmd_control import DMDcResult, dmdc
 from .eigenfunctions import koopman_eigenfunctions
 from .freerun import FreeRunErrors, free_run_errors
 from .lifting import (
@@ -32,6 +34,7 @@ from .linearization import local_linearization
 from .loop import Run, closed_loop
 from .metrics import rmse, rrmse
 from .mpc import (
+    BilinearMPC,
     Controller,
     KoopmanMPC,
     MPCFailure,
@@ -68,12 +71,14 @@ __all__ = [
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
     "SpectralWarning", "ConditioningWarning", "local_linearization", "koopman_eigenfunctions",
     "rmse", "rrmse",
+    # bilinear lifts: z+ = A z + B u + sum_j u_j H_j z
+    "bilinear", "BilinearPredictor",
     # DMD, delay embeddings, noise and validation (unit 01b)
-    "dmd", "DMDResult", "hankel", "delay_snapshots", "measurement_noise", "crossval",
-    "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",
+    "dmd", "DMDResult", "dmdc", "DMDcResult", "hankel", "delay_snapshots", "measurement_noise",
+    "crossval", "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",
     # control
-    "Controller", "KoopmanMPC", "SparseMPC", "NonlinearMPC", "OffsetFreeMPC", "MPCSolution",
-    "MPCFailure", "closed_loop", "Run", "OutputFeedbackMPC",
+    "Controller", "KoopmanMPC", "SparseMPC", "BilinearMPC", "NonlinearMPC", "OffsetFreeMPC",
+    "OutputFeedbackMPC", "MPCSolution", "MPCFailure", "closed_loop", "Run",
     # errors
     "ShapeError",
 ]

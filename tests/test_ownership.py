@@ -26,6 +26,7 @@ import pytest
 
 import koopedu as ke
 from koopedu.decomposition import DMDResult
+from koopedu.dmd_control import DMDcResult
 from koopedu.estimation import KalmanFilter
 from koopedu.freerun import FreeRunErrors
 from koopedu.landing import (
@@ -86,7 +87,7 @@ RECORDS = {
 #: Each maps to the array attributes that are its state instead (the latest step's
 #: estimate and target, rebuilt every step), which stay writable.
 OFFSET_FREE_STATE = ("d_hat", "z_s", "u_s", "y_s")
-READ_ONLY = {"KoopmanMPC": (), "SparseMPC": (), "NonlinearMPC": (),
+READ_ONLY = {"KoopmanMPC": (), "SparseMPC": (), "NonlinearMPC": (), "BilinearMPC": (),
              "OffsetFreeMPC": OFFSET_FREE_STATE, "KoopmanLandingMPC": ("bias",)}
 
 #: Public classes of the core that are not covered here yet, and why.
@@ -189,6 +190,18 @@ def _predictor():
     pred = ke.KoopmanPredictor(A, B, C, lift, dt=0.1, info={"x0": x0, "ridge": 0.0})
     U = np.array([[1.0, 0.5, -0.5]])
     return pred, [A, B, C, x0], lambda o: o.simulate([1.0, 0.0], U)
+
+
+def _bilinear_predictor():
+    lift = IdentityLift(2)
+    A = np.array([[0.9, 0.1], [-0.1, 0.9]])
+    B = np.array([[0.0], [0.1]])
+    H = np.array([[[0.0, 0.0], [0.2, 0.0]]])
+    C = np.eye(2)
+    x0 = np.array([0.2, -0.1])
+    pred = ke.BilinearPredictor(A, B, H, C, lift, dt=0.1, info={"x0": x0})
+    U = np.array([[1.0, 0.5, -0.5]])
+    return pred, [A, B, H, C, x0], lambda o: o.simulate([1.0, 0.0], U)
 
 
 def _snapshots():
@@ -334,6 +347,13 @@ def _dmd_result():
     return res, [eigvals, modes, sv], lambda o: o.predict([1.0, 0.5], 4)
 
 
+def _dmdc_result():
+    A, B = np.array([[0.9, 0.2], [0.0, 0.5]]), np.array([[0.0], [1.0]])
+    sv = np.array([3.0, 2.0, 1.0])
+    res = DMDcResult(A=A, B=B, dmd=_dmd_result()[0], rank=3, singular_values=sv)
+    return res, [A, B, sv], lambda o: o.simulate([1.0, 0.5], [[1.0, 0.0, -1.0]])
+
+
 def _free_run_errors():
     rmse_, rrmse_ = np.array([[0.1, np.inf], [0.2, np.inf]]), np.array([3.0, np.inf])
     X_true, X_pred = np.zeros((2, 2, 3)), np.ones((2, 2, 3))
@@ -374,6 +394,15 @@ def _koopman_mpc():
     kw = _problem_arrays()
     mpc = ke.KoopmanMPC(model, 5, **kw)
     return mpc, given + [v for v in kw.values() if isinstance(v, np.ndarray)], \
+        _controller_outputs
+
+
+def _bilinear_mpc():
+    model, given = _linear_model()
+    model.H = np.array([[[0.0, 0.0], [0.3, 0.0]]])
+    kw = _problem_arrays()
+    mpc = ke.BilinearMPC(model, 5, **kw)
+    return mpc, given + [model.H] + [v for v in kw.values() if isinstance(v, np.ndarray)], \
         _controller_outputs
 
 
@@ -521,10 +550,12 @@ CASES = {
     "CampaignResult": _campaign_result,
     "KoopmanMPC": _koopman_mpc,
     "SparseMPC": _sparse_mpc,
+    "BilinearMPC": _bilinear_mpc,
     "OffsetFreeMPC": _offset_free_mpc,
     "NonlinearMPC": _nonlinear_mpc,
     "TrackingProblem": _tracking_problem,
     "DMDResult": _dmd_result,
+    "DMDcResult": _dmdc_result,
     "FreeRunErrors": _free_run_errors,
     "KalmanFilter": _kalman_filter,
     "RBFLift": _rbf,
@@ -533,6 +564,7 @@ CASES = {
     "IdentityLift": _identity,
     "StackedLift": _stacked,
     "KoopmanPredictor": _predictor,
+    "BilinearPredictor": _bilinear_predictor,
     "Snapshots": _snapshots,
     "PendulumParams": _pendulum_params,
     "CartPendulum": _cart_pendulum,
