@@ -16,7 +16,7 @@ from ._arguments import ShapeError
 from .bilinear import BilinearPredictor
 from .data import Snapshots, collect, measurement_noise
 from .decomposition import DMDResult, dmd
-from .delay import delay_snapshots, hankel
+from .delay import DelayEmbedding, DelayState, delay_snapshots, hankel
 from .dmd_control import DMDcResult, dmdc
 from .eigenfunctions import koopman_eigenfunctions
 from .freerun import FreeRunErrors, free_run_errors
@@ -41,13 +41,16 @@ from .mpc import (
     MPCSolution,
     NonlinearMPC,
     OffsetFreeMPC,
+    OutputFeedbackMPC,
     SparseMPC,
 )
 from .predictor import KoopmanPredictor
-from .regression import SpectralWarning, edmd
+from .regression import ConditioningWarning, SpectralWarning, edmd
 from .systems import (
     CartPendulum,
     ControlSystem,
+    DCMotor,
+    DCMotorParams,
     LanderParams,
     PendulumParams,
     PlanarLander,
@@ -62,19 +65,20 @@ __all__ = [
     "estimation",
     # systems
     "ControlSystem", "CartPendulum", "PendulumParams", "VanDerPol", "SlowManifold",
-    "LanderParams", "VerticalLander", "PlanarLander",
+    "LanderParams", "VerticalLander", "PlanarLander", "DCMotor", "DCMotorParams",
     # data, lifting, EDMD, metrics
     "Snapshots", "collect", "RBF_TABLE", "Lift", "RBFLift", "TrigLift", "PolynomialLift",
     "IdentityLift", "StackedLift", "select_centers", "edmd", "KoopmanPredictor",
-    "SpectralWarning", "local_linearization", "koopman_eigenfunctions", "rmse", "rrmse",
+    "SpectralWarning", "ConditioningWarning", "local_linearization", "koopman_eigenfunctions",
+    "rmse", "rrmse",
     # bilinear lifts: z+ = A z + B u + sum_j u_j H_j z
     "bilinear", "BilinearPredictor",
     # DMD, delay embeddings, noise and validation (unit 01b)
     "dmd", "DMDResult", "dmdc", "DMDcResult", "hankel", "delay_snapshots", "measurement_noise",
-    "crossval", "gridsearch", "free_run_errors", "FreeRunErrors",
+    "crossval", "gridsearch", "free_run_errors", "FreeRunErrors", "DelayEmbedding", "DelayState",
     # control
     "Controller", "KoopmanMPC", "SparseMPC", "BilinearMPC", "NonlinearMPC", "OffsetFreeMPC",
-    "MPCSolution", "MPCFailure", "closed_loop", "Run",
+    "OutputFeedbackMPC", "MPCSolution", "MPCFailure", "closed_loop", "Run",
     # errors
     "ShapeError",
 ]

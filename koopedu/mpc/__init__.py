@@ -16,11 +16,13 @@ from .condense import prediction_matrices
 from .koopman import KoopmanMPC
 from .nonlinear import NonlinearMPC
 from .offset_free import OffsetFreeMPC
+from .output_feedback import OutputFeedbackMPC
 from .problem import TrackingProblem
 from .protocol import Controller, PredictiveController
+from .relinearized import RelinearizedMPC
 from .sparse import SparseMPC
 
 __all__ = ["condense", "terminal", "prediction_matrices", "BilinearMPC", "Controller",
-           "KoopmanMPC",
-           "MPCFailure", "MPCSolution", "NonlinearMPC", "OffsetFreeMPC", "PredictiveController",
+           "KoopmanMPC", "MPCFailure", "MPCSolution", "NonlinearMPC", "OffsetFreeMPC",
+           "OutputFeedbackMPC", "PredictiveController", "RelinearizedMPC",
            "SolverResult", "SparseMPC", "TrackingProblem", "settle"]
