@@ -111,7 +111,7 @@ def dmdc(X, Y, U, *, rank: int | float | str | None = None,
     >>> rng = np.random.default_rng(0)
     >>> X, U = rng.normal(size=(2, 10)), rng.normal(size=(1, 10))
     >>> fit = ke.dmdc(X, A @ X + B @ U, U)
-    >>> np.round(fit.B, 12).ravel(), np.round(fit.dmd.eigvals.real, 12)
+    >>> np.round(fit.B, 12).ravel() + 0.0, np.round(fit.dmd.eigvals.real, 12)  # + 0.0: no -0.
     (array([0., 1.]), array([0.9, 0.5]))
     """
     X = _snapshot_array(X, "X", 2)

@@ -92,7 +92,10 @@ def _pydmd_snapshots(seed, sigma):
     return X + sigma * np.random.default_rng(seed).normal(size=X.shape)
 
 
-def _mean_bias(sigma, debias, seeds=range(20)):
+SEEDS = tuple(range(20))
+
+
+def _mean_bias(sigma, debias, seeds=SEEDS):
     """Mean over the seeds and the two eigenvalues of |lambda| - 1."""
     out = []
     for seed in seeds:
