@@ -151,13 +151,13 @@ def step_breakdown(model, ref, n_steps, repeats=5):
     """Markdown rows: median microseconds per step of each part of the dense DAQP step
     (lift, QP data, solve, the rest), replayed on the states of a closed-loop run, and the
     whole step by the common path (settle) in the same run."""
-    from koopedu.loop import reference_window
+    from koopedu.loop import preview_window
     from koopedu.mpc._linear import LinearMPC
 
     mpc = ke.KoopmanMPC(model, HORIZON, **KW)
     r = run(mpc, ref, n_steps, "breakdown")
     xs = [np.array(r.x[:, k]) for k in range(r.n_steps)]
-    wins = [reference_window(ref, k, HORIZON) for k in range(r.n_steps)]
+    wins = [preview_window(ref, k, HORIZON) for k in range(r.n_steps)]
     clock = time.perf_counter
     parts = np.empty((repeats, len(xs), 4))
     common = np.empty((repeats, len(xs)))

@@ -78,10 +78,10 @@ from ._loop_arguments import (
 from ._loop_record import Trace, belief_of
 from .run import Run
 
-__all__ = ["Run", "closed_loop", "reference_window"]
+__all__ = ["Run", "closed_loop", "preview_window"]
 
 
-def reference_window(y_ref: np.ndarray, k: int, horizon: int, preview: str = "window"
+def preview_window(y_ref: np.ndarray, k: int, horizon: int, preview: str = "window"
                      ) -> np.ndarray:
     """The reference the controller gets at step k, from the reference (p, T) with its
     last column held past the end.
@@ -98,7 +98,7 @@ def reference_window(y_ref: np.ndarray, k: int, horizon: int, preview: str = "wi
     --------
     >>> import numpy as np, koopedu as ke
     >>> r = np.array([[0.0, 1.0, 2.0, 3.0]])
-    >>> ke.loop.reference_window(r, 1, 3), ke.loop.reference_window(r, 1, 3, "hold")
+    >>> ke.loop.preview_window(r, 1, 3), ke.loop.preview_window(r, 1, 3, "hold")
     (array([[1., 2., 3., 3.]]), array([[2., 2., 2., 2.]]))
     """
     T = y_ref.shape[1]
@@ -252,7 +252,7 @@ def closed_loop(system, controller, x0, y_ref, n_steps: int, dt: float, *, reini
         final = belief_of(controller, trace.x[-1], p)
     else:                                        # its own prediction one period on
         final = controller.output_of(s)
-    y_rec = np.zeros((0, T + 1)) if ref is None else reference_window(ref, 0, T)
+    y_rec = np.zeros((0, T + 1)) if ref is None else preview_window(ref, 0, T)
     output = None
     if h is not None:
         tracked = list(getattr(controller, "output", range(p)))
@@ -277,7 +277,7 @@ def _fly(system, controller, trace: Trace, ref, n_steps: int, dt: float, reinit:
     x, s = trace.x0.copy(), None
     for k in range(n_steps):
         window = (None if ref is None else
-                  reference_window(ref, k, int(controller.horizon), preview))
+                  preview_window(ref, k, int(controller.horizon), preview))
         t0 = time.perf_counter()
         if reinit == 1:                                      # lines 2-5: measure, solve
             u = controller.control(x if h is None else h(x), window)

@@ -128,7 +128,7 @@ def test_from_notebook_uses_the_learners_earlier_work_or_the_reference(tmp_path,
 def test_fallback_takes_an_exercise_id_so_notebooks_name_no_reference():
     """``checks.fallback(yours, "unit00.rk4_step", ...)`` hands back the unit's own
     implementation; a bad id is a ValueError naming ``reference``; the student notebooks
-    name no reference solution (``checks.unitNN.reference(...)`` / ``reference_*``)."""
+    name no reference solution (``checks.unitNN.reference(...)`` / any ``reference_*``)."""
     import re
     from pathlib import Path
 
@@ -146,7 +146,10 @@ def test_fallback_takes_an_exercise_id_so_notebooks_name_no_reference():
         checks.fallback(stub, "unit99.nothing", verbose=False)
     with pytest.raises(ValueError, match="`exercise`"):
         checks.fallback(stub, "unit00.nothing", verbose=False)
-    named = re.compile(r"checks\.unit\w+\.reference(_(?!window)\w+|\()")
+    # any name that starts with reference_ (an exercise's or the library's answer read with
+    # ??), and the checks' fallback table; the landers' reference_initial_state is the
+    # thesis's reference case, a method of the system, not a solution
+    named = re.compile(r"reference_(?!initial_state\b)\w+|checks\.unit\w+\.reference\(")
     root = Path(__file__).resolve().parents[1]
     hits = [f"{p.name}:{i}" for p in sorted((root / "notebooks").glob("*.ipynb"))
             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)

@@ -14,8 +14,8 @@ import koopedu as ke
 from koopedu import belief as _belief_module
 from koopedu import loop as _loop_module
 
-ANSWER_NAMES = {"closed_loop", "belief", "reference_window"}
-ANSWER_OBJECTS = [ke.closed_loop, _loop_module.reference_window, _belief_module.belief]
+ANSWER_NAMES = {"closed_loop", "belief", "preview_window"}
+ANSWER_OBJECTS = [ke.closed_loop, _loop_module.preview_window, _belief_module.belief]
 
 
 def _names_used(source: str) -> set[str]:

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import koopedu as ke
-from koopedu.loop import reference_window
+from koopedu.loop import preview_window
 from koopedu.systems import ops
 
 DT = 0.05
@@ -90,11 +90,11 @@ def test_open_loop_belief_drifts_on_a_wrong_model_and_reinit_resets_it():
     assert feedback.rmse() < open_loop.rmse()
 
 
-def test_reference_window_holds_the_last_column():
+def test_preview_window_holds_the_last_column():
     ref = np.arange(5.0)[None, :]
-    np.testing.assert_array_equal(reference_window(ref, 0, 2), [[0, 1, 2]])
-    np.testing.assert_array_equal(reference_window(ref, 3, 3), [[3, 4, 4, 4]])
-    np.testing.assert_array_equal(reference_window(ref[:, :1], 7, 2), [[0, 0, 0]])
+    np.testing.assert_array_equal(preview_window(ref, 0, 2), [[0, 1, 2]])
+    np.testing.assert_array_equal(preview_window(ref, 3, 3), [[3, 4, 4, 4]])
+    np.testing.assert_array_equal(preview_window(ref[:, :1], 7, 2), [[0, 0, 0]])
 
 
 def test_run_record_shapes_metrics_and_plot():

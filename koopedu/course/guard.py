@@ -101,7 +101,7 @@ ANSWERS: dict[str, tuple[str, ...]] = {
     "unit04.prediction_matrices": ("koopedu.mpc.prediction_matrices",),
     "unit05.belief_rollout": ("koopedu.belief.belief",),
     "unit05.open_loop_run": ("koopedu.closed_loop",),
-    "unit05.reference_window": ("koopedu.closed_loop/reference_window",),
+    "unit05.preview_window": ("koopedu.closed_loop/preview_window",),
     "unit06.receding_horizon_loop": ("koopedu.closed_loop",),
     "unit06.reinit_belief": ("koopedu.belief.belief",),
     "unit06b.augment_disturbance": ("koopedu.estimation.augment_disturbance",),

@@ -1,45 +1,45 @@
 """Typical wrong answers to unit 05's exercises (see ``tests/wrong_answers/__init__.py``)."""
 
 WRONG = {
-    "unit05.reference_window": {
+    "unit05.preview_window": {
         "the window starts one step late (k+1)": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     idx = np.minimum(np.arange(k + 1, k + horizon + 2), T - 1)
     return y_ref[:, idx]
 ''',
         "the reference wraps around instead of holding its last value": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     return y_ref[:, np.arange(k, k + horizon + 1) % T]
 ''',
         "Np columns instead of Np+1": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     return y_ref[:, np.minimum(np.arange(k, k + horizon), T - 1)]
 ''',
         "pads with zeros past the end (np.pad's default constant mode)": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     w = y_ref[:, k:k + horizon + 1]
     return np.pad(w, ((0, 0), (0, horizon + 1 - w.shape[1])))
 ''',
         "slicing only: fewer columns near the end of the reference": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     return y_ref[:, k:k + horizon + 1]
 ''',
         "the first output only (right for a single output)": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     return y_ref[0, np.minimum(np.arange(k, k + horizon + 1), T - 1)][None, :]
 ''',
         "holds the column before the end (T - 2), an off-by-one at the end": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     return y_ref[:, np.clip(np.arange(k, k + horizon + 1), 0, max(T - 2, 0))]
 ''',
         "wrapper of the library's reference": '''
-def reference_window(y_ref, k, horizon):
-    return ke.loop.reference_window(y_ref, k, horizon)
+def preview_window(y_ref, k, horizon):
+    return ke.loop.preview_window(y_ref, k, horizon)
 ''',
     },
     "unit05.open_loop_run": {
@@ -49,7 +49,7 @@ def open_loop_run(system, controller, x0, y_ref, n_steps, dt):
     X, U = [x], []
     for k in range(n_steps):
         z = controller.initial_state(x)
-        u = controller.control_from(z, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(z, ke.loop.preview_window(y_ref, k, controller.horizon))
         x = system.step(x, u, dt)
         X.append(x)
         U.append(u)
@@ -61,7 +61,7 @@ def open_loop_run(system, controller, x0, y_ref, n_steps, dt):
     X, U = [x], []
     z = controller.initial_state(x)
     for k in range(n_steps):
-        u = controller.control_from(z, ke.loop.reference_window(y_ref, k + 1, controller.horizon))
+        u = controller.control_from(z, ke.loop.preview_window(y_ref, k + 1, controller.horizon))
         x = system.step(x, u, dt)
         z = controller.predict_state(z, u)
         X.append(x)
@@ -74,7 +74,7 @@ def open_loop_run(system, controller, x0, y_ref, n_steps, dt):
     X, U = [x], []
     z = controller.initial_state(x)
     for k in range(n_steps):
-        u = controller.control_from(z, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(z, ke.loop.preview_window(y_ref, k, controller.horizon))
         x = system.step(x, u, dt)
         X.append(x)
         U.append(u)
@@ -86,7 +86,7 @@ def open_loop_run(system, controller, x0, y_ref, n_steps, dt):
     X, U = [x.copy()], []
     z = controller.initial_state(x)
     for k in range(n_steps):
-        u = controller.control_from(z, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(z, ke.loop.preview_window(y_ref, k, controller.horizon))
         x[:] = system.step(x, u, dt)
         z = controller.predict_state(z, u)
         X.append(x.copy())
@@ -112,7 +112,7 @@ def open_loop_run(system, controller, x0, y_ref, n_steps, dt):
     X, U = [x], []
     z = controller.initial_state(x)
     for k in range(min(n_steps, y_ref.shape[1])):
-        u = controller.control_from(z, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(z, ke.loop.preview_window(y_ref, k, controller.horizon))
         x = system.step(x, u, dt)
         z = controller.predict_state(z, u)
         X.append(x)
@@ -205,21 +205,21 @@ def belief_rollout(controller, x0, U):
 }
 
 RIGHT = {
-    "unit05.reference_window": {
+    "unit05.preview_window": {
         "a loop over the columns": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     cols = [y_ref[:, min(j, T - 1)] for j in range(k, k + horizon + 1)]
     return np.stack(cols, axis=1)
 ''',
         "slicing, then np.pad in edge mode": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     T = y_ref.shape[1]
     w = y_ref[:, min(k, T - 1):k + horizon + 1]
     return np.pad(w, ((0, 0), (0, horizon + 1 - w.shape[1])), mode="edge")
 ''',
         "np.take with mode='clip'": '''
-def reference_window(y_ref, k, horizon):
+def preview_window(y_ref, k, horizon):
     return np.take(y_ref, np.arange(k, k + horizon + 1), axis=1, mode="clip")
 ''',
     },

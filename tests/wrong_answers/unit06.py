@@ -7,7 +7,7 @@ def receding_horizon_loop(system, controller, x0, y_ref, n_steps, dt, reinit_eve
     for k in range(n_steps):
         if {condition}:
             s = controller.initial_state(x)
-        u = controller.control_from(s, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(s, ke.loop.preview_window(y_ref, k, controller.horizon))
         x = system.step(x, u, dt)
         s = controller.predict_state(s, u)
         X.append(x)
@@ -45,7 +45,7 @@ def receding_horizon_loop(system, controller, x0, y_ref, n_steps, dt, reinit_eve
     for k in range(n_steps):
         if s is None or (reinit_every and k % reinit_every == 0):
             s = controller.initial_state(x)
-        u = controller.control_from(s, ke.loop.reference_window(y_ref, k, controller.horizon))
+        u = controller.control_from(s, ke.loop.preview_window(y_ref, k, controller.horizon))
         x[:] = system.step(x, u, dt)
         s = controller.predict_state(s, u)
         X.append(x.copy())
@@ -102,7 +102,7 @@ def receding_horizon_loop(system, controller, x0, y_ref, n_steps, dt, reinit_eve
     for k in range(n_steps):
         if k in again:
             s = controller.initial_state(X[:, k].copy())
-        U[:, k] = controller.control_from(s, ke.loop.reference_window(y_ref, k,
+        U[:, k] = controller.control_from(s, ke.loop.preview_window(y_ref, k,
                                                                      controller.horizon))
         X[:, k + 1] = system.step(X[:, k], U[:, k], dt)
         s = controller.predict_state(s, U[:, k])

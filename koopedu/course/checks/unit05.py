@@ -19,7 +19,7 @@ from ._core import CheckReport, run_check
 from ._expected import Answer
 from .unit06 import as_run, loop_problem, loop_record, unchanged
 
-__all__ = ["reference_window", "open_loop_run", "belief_rollout"]
+__all__ = ["preview_window", "open_loop_run", "belief_rollout"]
 
 #: The window is a copy of columns of y_ref: exact, up to the stored values' ~9 digits.
 TOL = 1e-10
@@ -27,12 +27,12 @@ TOL = 1e-10
 #: leaves room for the active-set solver's round-off over 50 steps of a stable loop.
 LOOP_TOL = 1e-7
 
-_WINDOW = Answer("unit05.reference_window")
+_WINDOW = Answer("unit05.preview_window")
 _OPEN = Answer("unit05.open_loop_run")
 _BELIEF = Answer("unit05.belief_rollout")
 
 
-def reference_window(fn, *, verbose: bool = True, seed: int = 0, n_outputs: int = 2,
+def preview_window(fn, *, verbose: bool = True, seed: int = 0, n_outputs: int = 2,
                      horizon: int = 10) -> CheckReport:
     """Check ``fn(y_ref, k, horizon) -> window`` (p, Np+1): columns k ... k+Np of
     y_ref (p, T), the last column held past the end.
@@ -79,7 +79,7 @@ def reference_window(fn, *, verbose: bool = True, seed: int = 0, n_outputs: int 
                  hint)
         unchanged(case, "y_ref unchanged", {"y_ref": (y_ref, y_before)})
 
-    return run_check("reference_window", body, verbose=verbose, blocks="unit05.reference_window")
+    return run_check("preview_window", body, verbose=verbose, blocks="unit05.preview_window")
 
 
 def _replay(problem, x0, windows, X, U):
@@ -147,7 +147,7 @@ def open_loop_run(fn, *, verbose: bool = True, seed: int = 0, horizon: int = 8,
             err = max(float(np.max(np.abs(X - want[0]))), float(np.max(np.abs(U - want[1]))))
             hint = ("z = controller.initial_state(x0) once, before the loop; at every step "
                     "plan with controller.control_from(z, window) from the window "
-                    "r_k ... r_{k+Np} (your reference_window(y_ref, k, controller.horizon)), "
+                    "r_k ... r_{k+Np} (your preview_window(y_ref, k, controller.horizon)), "
                     "apply u to the plant with system.step(x, u, dt), then "
                     "z = controller.predict_state(z, u)")
             if err > LOOP_TOL:

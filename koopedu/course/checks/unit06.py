@@ -148,8 +148,8 @@ def receding_horizon_loop(fn, *, verbose: bool = True, seed: int = 0, horizon: i
             X, U = run
             err = max(float(np.max(np.abs(X - want[0]))), float(np.max(np.abs(U - want[1]))))
             case(label, err <= TOL, f"max difference from the expected run {err:.1e} "
-                 f"(tolerance {TOL:g})", hints[mode] + "; the reference window is "
-                 "ke.loop.reference_window(y_ref, k, controller.horizon)")
+                 f"(tolerance {TOL:g})", hints[mode] + "; the window of step k is columns k ... "
+                 "k + controller.horizon of y_ref, the last column held past the end")
 
     return run_check("receding_horizon_loop", body, verbose=verbose,
                      blocks="unit06.receding_horizon_loop")
