@@ -54,7 +54,7 @@ import scipy.linalg
 from ._arguments import ShapeError, as_array, check_nonnegative, frozen, warn
 from .data import Snapshots
 from .lifting import Lift
-from .predictor import _free_run
+from .predictor import _free_run, _own_fields
 
 __all__ = ["BilinearPredictor", "bilinear_normal_equations", "bilinear_edmd"]
 
@@ -236,39 +236,16 @@ class BilinearPredictor:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        put = object.__setattr__
-        A = frozen(self.A, "A", ndim=2)
-        B = frozen(self.B, "B", ndim=2)
-        H = frozen(np.ascontiguousarray(as_array(self.H, "H", ndim=3)), "H")
-        C = frozen(self.C, "C", ndim=2)
-        N = A.shape[0]
-        if A.shape != (N, N):
-            raise ShapeError(f"`A` must be square, found {A.shape}")
-        if B.shape[0] != N or B.shape[1] == 0:
-            raise ShapeError(f"`B` must have shape ({N}, m) with m >= 1, found {B.shape}")
-        m = B.shape[1]
-        if H.shape != (m, N, N):
-            raise ShapeError(f"`H` must have shape (m, N, N) = ({m}, {N}, {N}), found {H.shape}")
-        if C.shape[1] != N:
-            raise ShapeError(f"`C` must have shape (n, {N}), found {C.shape}")
         if not isinstance(self.lift, Lift):
             raise ValueError(f"`lift` must be a koopedu Lift, got {type(self.lift).__name__}")
-        if self.lift.n_lift != N:
-            raise ShapeError(f"`lift` gives {self.lift.n_lift} lifted states but `A` is {N} x "
-                             f"{N}: the lift must be the one A was fitted on")
-        if self.dt is not None:
-            dt = float(self.dt)
-            if not np.isfinite(dt) or dt <= 0:
-                raise ValueError(f"`dt` must be a positive number or None, got {self.dt!r}")
-            put(self, "dt", dt)
-        if not isinstance(self.info, dict):
-            raise ValueError(f"`info` must be a dict, got {type(self.info).__name__}")
-        put(self, "A", A)
-        put(self, "B", B)
-        put(self, "H", H)
-        put(self, "C", C)
-        put(self, "info", {key: frozen(v, f"info[{key!r}]", finite=False, dtype=None)
-                           if isinstance(v, np.ndarray) else v for key, v in self.info.items()})
+        _own_fields(self)                                   # A, B, C, lift, dt, info
+        N, m = self.A.shape[0], self.B.shape[1]
+        if m == 0:
+            raise ShapeError(f"`B` must have shape ({N}, m) with m >= 1, found {self.B.shape}")
+        H = frozen(np.ascontiguousarray(as_array(self.H, "H", ndim=3)), "H")
+        if H.shape != (m, N, N):
+            raise ShapeError(f"`H` must have shape (m, N, N) = ({m}, {N}, {N}), found {H.shape}")
+        object.__setattr__(self, "H", H)
 
     @property
     def n_lift(self) -> int:

@@ -51,39 +51,7 @@ class KoopmanPredictor:
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        put = object.__setattr__            # the dataclass is frozen once this returns
-        A = frozen(self.A, "A", ndim=2)
-        B = frozen(self.B, "B", ndim=2)
-        C = frozen(self.C, "C", ndim=2)
-        N = A.shape[0]
-        if A.shape != (N, N):
-            raise ShapeError(f"`A` must be square, found {A.shape}")
-        if B.shape[0] != N:
-            raise ShapeError(f"`B` must have shape ({N}, m), found {B.shape}")
-        if C.shape[1] != N:
-            raise ShapeError(f"`C` must have shape (n, {N}), found {C.shape}")
-        if isinstance(self.lift, Lift):
-            n_out = self.lift.n_lift
-        elif callable(self.lift):
-            n_out = int(np.shape(self.lift(np.zeros(C.shape[0])))[0])
-        else:
-            raise ValueError(f"`lift` must be a koopedu Lift, got {type(self.lift).__name__}")
-        if n_out != N:
-            raise ShapeError(f"`lift` gives {n_out} lifted states but `A` is {N} x {N}: the "
-                             "lift must be the one A was fitted on")
-        if self.dt is not None:
-            dt = float(self.dt)
-            if not np.isfinite(dt) or dt <= 0:
-                raise ValueError(f"`dt` must be a positive number or None, got {self.dt!r}")
-            put(self, "dt", dt)
-        if not isinstance(self.info, dict):
-            raise ValueError(f"`info` must be a dict, got {type(self.info).__name__}")
-        info = {key: frozen(v, f"info[{key!r}]", finite=False, dtype=None)
-                if isinstance(v, np.ndarray) else v for key, v in self.info.items()}
-        put(self, "A", A)
-        put(self, "B", B)
-        put(self, "C", C)
-        put(self, "info", info)
+        _own_fields(self)
 
     @property
     def n_lift(self) -> int:
@@ -157,6 +125,45 @@ class KoopmanPredictor:
         """Sizes, dt and the lift only: cheap (no eigenvalues; see :attr:`spectral_radius`)."""
         return (f"KoopmanPredictor(N={self.n_lift}, n={self.n_states}, m={self.n_inputs}, "
                 f"dt={self.dt}, lift={self.lift!r})")
+
+
+def _own_fields(model) -> None:
+    """Check and own the fields a lifted predictor shares (A, B, C, lift, dt, info): read-only
+    copies of the arrays, a lift of the right size, dt > 0 or None, info's arrays frozen;
+    for a frozen dataclass (``KoopmanPredictor``, ``koopedu.BilinearPredictor``)."""
+    put = object.__setattr__            # the dataclass is frozen once this returns
+    A = frozen(model.A, "A", ndim=2)
+    B = frozen(model.B, "B", ndim=2)
+    C = frozen(model.C, "C", ndim=2)
+    N = A.shape[0]
+    if A.shape != (N, N):
+        raise ShapeError(f"`A` must be square, found {A.shape}")
+    if B.shape[0] != N:
+        raise ShapeError(f"`B` must have shape ({N}, m), found {B.shape}")
+    if C.shape[1] != N:
+        raise ShapeError(f"`C` must have shape (n, {N}), found {C.shape}")
+    if isinstance(model.lift, Lift):
+        n_out = model.lift.n_lift
+    elif callable(model.lift):
+        n_out = int(np.shape(model.lift(np.zeros(C.shape[0])))[0])
+    else:
+        raise ValueError(f"`lift` must be a koopedu Lift, got {type(model.lift).__name__}")
+    if n_out != N:
+        raise ShapeError(f"`lift` gives {n_out} lifted states but `A` is {N} x {N}: the "
+                         "lift must be the one A was fitted on")
+    if model.dt is not None:
+        dt = float(model.dt)
+        if not np.isfinite(dt) or dt <= 0:
+            raise ValueError(f"`dt` must be a positive number or None, got {model.dt!r}")
+        put(model, "dt", dt)
+    if not isinstance(model.info, dict):
+        raise ValueError(f"`info` must be a dict, got {type(model.info).__name__}")
+    info = {key: frozen(v, f"info[{key!r}]", finite=False, dtype=None)
+            if isinstance(v, np.ndarray) else v for key, v in model.info.items()}
+    put(model, "A", A)
+    put(model, "B", B)
+    put(model, "C", C)
+    put(model, "info", info)
 
 
 def _free_run(model, x0, U, step) -> np.ndarray:

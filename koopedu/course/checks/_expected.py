@@ -161,10 +161,6 @@ def _float(x) -> float | str:
     return x if math.isfinite(x) else repr(x)          # "nan", "inf", "-inf"
 
 
-def _unfloat(x) -> float:
-    return float(x)
-
-
 def decode(data):
     """The value :func:`encode` stored (fresh arrays each time)."""
     if data is None or isinstance(data, (bool, str)):
@@ -173,17 +169,17 @@ def decode(data):
     if kind == "int":
         return int(payload)
     if kind == "float":
-        return _unfloat(payload)
+        return float(payload)
     if kind == "complex":
-        return complex(_unfloat(payload[0]), _unfloat(payload[1]))
+        return complex(float(payload[0]), float(payload[1]))
     if kind == "array":
         dtype, shape = np.dtype(data["dtype"]), tuple(data["shape"])
         if dtype.kind == "c":
             out = np.empty(len(payload[0]), dtype=dtype)
-            out.real, out.imag = ([_unfloat(x) for x in p] for p in payload)
+            out.real, out.imag = ([float(x) for x in p] for p in payload)
             return out.reshape(shape)
         if dtype.kind == "f":
-            return np.array([_unfloat(x) for x in payload], dtype=dtype).reshape(shape)
+            return np.array([float(x) for x in payload], dtype=dtype).reshape(shape)
         return np.array(payload, dtype=dtype).reshape(shape)
     if kind == "tuple":
         return tuple(decode(v) for v in payload)

@@ -11,6 +11,7 @@ caller's arrays are left unchanged. See :mod:`koopedu.course.checks._core`.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from ._core import CheckReport, run_check, unchanged_case
 from ._expected import Answer
@@ -231,10 +232,18 @@ def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     return run_check("terminal_weight", body, verbose=verbose, blocks="unit06b.terminal_weight")
 
 
-#: The double integrator's LQR cost-to-go and gain (dt = 0.1, Q = diag(1, 0.1), R = 0.1),
-#: to five digits: the terminal set of section 2 (any positive definite P will do).
-_P_DI = np.array([[9.0776, 3.1662], [3.1662, 2.7659]])
-_K_DI = np.array([[2.7623, 2.5075]])
+def _double_integrator_lqr() -> tuple[np.ndarray, np.ndarray]:
+    """The double integrator's LQR cost-to-go P and gain K (dt = 0.1, Q = diag(1, 0.1),
+    R = 0.1), by scipy's Riccati solver (not the exercise's answer): the terminal set of
+    section 2 (any positive definite P will do)."""
+    dt = 0.1
+    A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([[dt ** 2 / 2], [dt]])
+    Q, R = np.diag([1.0, 0.1]), np.array([[0.1]])
+    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
+    return P, np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+
+
+_P_DI, _K_DI = _double_integrator_lqr()
 
 
 def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
