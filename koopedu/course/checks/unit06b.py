@@ -232,18 +232,20 @@ def terminal_weight(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
     return run_check("terminal_weight", body, verbose=verbose, blocks="unit06b.terminal_weight")
 
 
-def _double_integrator_lqr() -> tuple[np.ndarray, np.ndarray]:
-    """The double integrator's LQR cost-to-go P and gain K (dt = 0.1, Q = diag(1, 0.1),
-    R = 0.1), by scipy's Riccati solver (not the exercise's answer): the terminal set of
-    section 2 (any positive definite P will do)."""
+def _double_integrator_terminal() -> tuple[np.ndarray, np.ndarray]:
+    """A terminal ingredient of the double integrator (dt = 0.1, Q = diag(1, 0.1), R = 0.1):
+    the gain K = [2.76, 2.51] (a stabilizing choice near the LQR gain of section 2) and its
+    own cost-to-go P, the solution of the Lyapunov equation
+    P = (A - B K)^T P (A - B K) + Q + K^T R K. Not the exercise's Riccati solution: any
+    positive definite P and any K will do for the level."""
     dt = 0.1
     A, B = np.array([[1.0, dt], [0.0, 1.0]]), np.array([[dt ** 2 / 2], [dt]])
-    Q, R = np.diag([1.0, 0.1]), np.array([[0.1]])
-    P = scipy.linalg.solve_discrete_are(A, B, Q, R)
-    return P, np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+    Q, R, K = np.diag([1.0, 0.1]), np.array([[0.1]]), np.array([[2.76, 2.51]])
+    Acl = A - B @ K
+    return scipy.linalg.solve_discrete_lyapunov(Acl.T, Q + K.T @ R @ K), K
 
 
-_P_DI, _K_DI = _double_integrator_lqr()
+_P_DI, _K_DI = _double_integrator_terminal()
 
 
 def ellipsoid_level(fn, *, verbose: bool = True, seed: int = 0) -> CheckReport:
